@@ -1,0 +1,681 @@
+"""Compiled kernels of the time loop (Numba). Arrays and scalars in, preallocated arrays out.
+
+Banded matrices are stored transposed from LAPACK's lower storage, ``band_t[j, k] = A[j + k, j]``
+(shape (n, kd + 1), C order), so that column j of the Cholesky factor L is contiguous.
+
+The time step is the HHT-alpha scheme with Newmark's relations (alpha = 0 gives plain Newmark),
+written for a constant matrix S = p M + q K (Rayleigh damping C = cm M + ck K):
+
+    S u[n+1] = M x + K y + (1 + alpha) F[n+1] - alpha F[n]
+
+with x, y combinations of u[n], v[n], a[n]. Because K = (S - p M) / q, the linear part needs a
+single banded product:  S⁻¹ (M x + K y) = y / q + S⁻¹ M (x - (p / q) y).
+
+The non-linear forces F (penalty contact, seed 002 eq 14; dropper slackening, eq 15-16) are
+solved exactly inside each step by the bilinear split of seed 002 eq 21-22: u[n+1] = u_free +
+(1 + alpha) sum_i f_i S⁻¹ b_i, with an active-set iteration on the small system for f_i. The
+influence columns S⁻¹ b_i are computed once (droppers) or when the contact point enters a new
+element (contact-wire nodes) by banded sweeps truncated where the column has decayed below
+``tol`` of its peak, which is exact to round-off because S is dominated by the mass term.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+# Indices into LinearOperator.coef
+A0, A1, A2, A3, A4, A5, ALPHA, CM, CK, P, Q, DT, GAMMA = range(13)
+# Indices into State.scalars
+S_FC, S_TIME = 0, 1
+# Indices into State.flags
+F_CONTACT, F_ELEMENT = 0, 1
+# Indices into Counters
+C_ITER, C_MAX_ITER, C_NONCONV, C_LOSS, C_COLUMNS, C_STEPS = range(6)
+MAX_ACTIVE_SET_ITERATIONS = 100
+
+
+class LinearOperator(NamedTuple):
+    """Factorized effective matrix of the catenary and its mass matrix."""
+
+    factor_t: NDArray[np.float64]  # (n, kd+1) Cholesky factor of S, transposed lower band
+    inv_diag: NDArray[np.float64]  # (n,) 1 / L[j, j]
+    mass_t: NDArray[np.float64]  # (n, kd+1) mass matrix, transposed lower band
+    coef: NDArray[np.float64]  # Newmark / HHT / Rayleigh coefficients, see indices above
+
+
+class ContactLine(NamedTuple):
+    """Contact-wire geometry seen by the moving contact point."""
+
+    node_x: NDArray[np.float64]  # (n_nodes,) [m]
+    cw_dof: NDArray[np.int64]  # (n_nodes, 2) free DOF of (w, theta), -1 if fixed
+    cw_static: NDArray[np.float64]  # (n_nodes, 2) static height [m] and slope
+    params: NDArray[np.float64]  # [reference height, speed, x0, contact stiffness, force, tol]
+
+
+class DropperOps(NamedTuple):
+    """Droppers and their influence columns S⁻¹ (e_mw - e_cw), stored by windows."""
+
+    mw_dof: NDArray[np.int64]
+    cw_dof: NDArray[np.int64]
+    stiffness: NDArray[np.float64]
+    preload: NDArray[np.float64]
+    col_start: NDArray[np.int64]  # (n_d,) first DOF of the window
+    col_ptr: NDArray[np.int64]  # (n_d + 1,) offsets into col_val
+    col_val: NDArray[np.float64]
+    params: NDArray[np.float64]  # [compression ratio, 1 if slack modelled else 0]
+
+
+class PantographOps(NamedTuple):
+    """Pantograph chain matrices and the inverse of its effective matrix."""
+
+    mass: NDArray[np.float64]
+    damping: NDArray[np.float64]
+    stiffness: NDArray[np.float64]
+    s_inv: NDArray[np.float64]
+    force: NDArray[np.float64]  # constant external force [N]
+
+
+class State(NamedTuple):
+    """Time-integration state; updated in place."""
+
+    u: NDArray[np.float64]
+    v: NDArray[np.float64]
+    a: NDArray[np.float64]
+    up: NDArray[np.float64]
+    vp: NDArray[np.float64]
+    ap: NDArray[np.float64]
+    slack_force: NDArray[np.float64]  # (n_d,) dropper correction forces at the current step
+    slack: NDArray[np.int8]  # (n_d,) 1 where the dropper is slack
+    scalars: NDArray[np.float64]  # [contact force, time]
+    flags: NDArray[np.int64]  # [contact active, element of previous contact force]
+    prev_shape: NDArray[np.float64]  # (4,) shape functions of the previous contact point
+
+
+class Workspace(NamedTuple):
+    """Scratch arrays reused by every step."""
+
+    rhs: NDArray[np.float64]
+    u_next: NDArray[np.float64]
+    source: NDArray[np.float64]  # (n,) zeros, holds a unit load while a column is computed
+    node_cols: NDArray[np.float64]  # (2, 2, n) S⁻¹ e for (slot, w/theta) of two cached nodes
+    node_win: NDArray[np.int64]  # (2, 2, 2) windows [lo, hi) of node_cols
+    node_of_slot: NDArray[np.int64]  # (2,) node held by each slot, -1 if none
+    t_free: NDArray[np.float64]  # (n_d,)
+    g_wc: NDArray[np.float64]  # (n_d,) (e_mw - e_cw) · S⁻¹ N for every dropper
+    active: NDArray[np.int64]  # (n_d,) indices of slack droppers in the small system
+    small_a: NDArray[np.float64]  # (n_d + 1, n_d + 1)
+    small_b: NDArray[np.float64]  # (n_d + 1,)
+    rhs_p: NDArray[np.float64]
+    up_free: NDArray[np.float64]
+
+
+class Recorder(NamedTuple):
+    """Preallocated output signals, one row per recorded sample."""
+
+    record_every: NDArray[np.int64]  # (1,)
+    support_dof: NDArray[np.int64]  # (n_s,) contact-wire DOF at each support (-1: anchored)
+    time: NDArray[np.float64]
+    position: NDArray[np.float64]
+    contact_force: NDArray[np.float64]
+    contact_height: NDArray[np.float64]
+    pantograph_displacement: NDArray[np.float64]  # (n_rec, n_p)
+    pantograph_acceleration: NDArray[np.float64]
+    support_uplift: NDArray[np.float64]  # (n_rec, n_s)
+    dropper_force: NDArray[np.float64]  # (n_rec, n_d)
+    counters: NDArray[np.int64]
+
+
+# --------------------------------------------------------------------------------------------
+# Banded linear algebra
+# --------------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def band_matvec(band_t: NDArray[np.float64], x: NDArray[np.float64],
+                out: NDArray[np.float64]) -> None:
+    """out = A x for symmetric A in transposed lower band storage."""
+    n, kd1 = band_t.shape
+    for i in range(n):
+        out[i] = band_t[i, 0] * x[i]
+    for j in range(n):
+        xj = x[j]
+        acc = 0.0
+        kmax = min(kd1 - 1, n - 1 - j)
+        for k in range(1, kmax + 1):
+            coeff = band_t[j, k]
+            out[j + k] += coeff * xj
+            acc += coeff * x[j + k]
+        out[j] += acc
+
+
+@njit(cache=True)
+def cholesky_solve_inplace(factor_t: NDArray[np.float64], inv_diag: NDArray[np.float64],
+                           b: NDArray[np.float64]) -> None:
+    """Overwrite b with A⁻¹ b, A = L Lᵀ, L in transposed lower band storage."""
+    n, kd1 = factor_t.shape
+    kd = kd1 - 1
+    for i in range(n):
+        s = b[i]
+        kmax = min(kd, i)
+        for k in range(kmax, 0, -1):  # newest term last: shorter dependency chain
+            s -= factor_t[i - k, k] * b[i - k]
+        b[i] = s * inv_diag[i]
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        kmax = min(kd, n - 1 - i)
+        for k in range(kmax, 0, -1):
+            s -= factor_t[i, k] * b[i + k]
+        b[i] = s * inv_diag[i]
+
+
+@njit(cache=True)
+def truncated_solve(factor_t: NDArray[np.float64], inv_diag: NDArray[np.float64],
+                    source: NDArray[np.float64], first: int, last: int, tol: float,
+                    out: NDArray[np.float64]) -> tuple[int, int]:
+    """out = A⁻¹ s for s nonzero only on [first, last], truncated where it has decayed.
+
+    ``out`` must be zero on entry. The forward sweep stops after kd + 1 consecutive entries below
+    ``tol`` times the running peak, the backward sweep likewise below ``first``. Returns the
+    window [lo, hi) outside which out is zero.
+    """
+    n, kd1 = factor_t.shape
+    kd = kd1 - 1
+    peak = 0.0
+    small = 0
+    hi = n
+    for i in range(first, n):
+        s = source[i] if i <= last else 0.0
+        kmax = min(kd, i - first)
+        for k in range(kmax, 0, -1):
+            s -= factor_t[i - k, k] * out[i - k]
+        value = s * inv_diag[i]
+        out[i] = value
+        mag = abs(value)
+        if mag > peak:
+            peak = mag
+        if i > last and mag <= tol * peak:
+            small += 1
+            if small > kd:
+                hi = i + 1
+                break
+        else:
+            small = 0
+    peak = 0.0
+    small = 0
+    lo = 0
+    for i in range(hi - 1, -1, -1):
+        s = out[i]
+        kmax = min(kd, hi - 1 - i)
+        for k in range(kmax, 0, -1):
+            s -= factor_t[i, k] * out[i + k]
+        value = s * inv_diag[i]
+        out[i] = value
+        mag = abs(value)
+        if mag > peak:
+            peak = mag
+        if i < first and mag <= tol * peak:
+            small += 1
+            if small > kd:
+                lo = i
+                break
+        else:
+            small = 0
+    return lo, hi
+
+
+@njit(cache=True)
+def dropper_columns(factor_t: NDArray[np.float64], inv_diag: NDArray[np.float64],
+                    mw_dof: NDArray[np.int64], cw_dof: NDArray[np.int64], tol: float,
+                    ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+    """Windowed columns S⁻¹ (e_mw - e_cw) of every dropper (see :class:`DropperOps`)."""
+    n = factor_t.shape[0]
+    n_d = mw_dof.size
+    work = np.zeros(n)
+    source = np.zeros(n)
+    starts = np.zeros(n_d, dtype=np.int64)
+    ptr = np.zeros(n_d + 1, dtype=np.int64)
+    chunks = []
+    for d in range(n_d):
+        first = n
+        last = -1
+        if mw_dof[d] >= 0:
+            source[mw_dof[d]] += 1.0
+            first = min(first, mw_dof[d])
+            last = max(last, mw_dof[d])
+        if cw_dof[d] >= 0:
+            source[cw_dof[d]] -= 1.0
+            first = min(first, cw_dof[d])
+            last = max(last, cw_dof[d])
+        if last < 0:
+            chunks.append(np.zeros(0))
+            ptr[d + 1] = ptr[d]
+            continue
+        lo, hi = truncated_solve(factor_t, inv_diag, source, first, last, tol, work)
+        chunks.append(work[lo:hi].copy())
+        starts[d] = lo
+        ptr[d + 1] = ptr[d] + hi - lo
+        work[lo:hi] = 0.0
+        source[first:last + 1] = 0.0
+    values = np.empty(ptr[n_d])
+    for d in range(n_d):
+        values[ptr[d]:ptr[d + 1]] = chunks[d]
+    return starts, ptr, values
+
+
+# --------------------------------------------------------------------------------------------
+# Contact geometry
+# --------------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _hermite(xi: float, length: float, out: NDArray[np.float64]) -> None:
+    xi2 = xi * xi
+    xi3 = xi2 * xi
+    out[0] = 1.0 - 3.0 * xi2 + 2.0 * xi3
+    out[1] = length * (xi - 2.0 * xi2 + xi3)
+    out[2] = 3.0 * xi2 - 2.0 * xi3
+    out[3] = length * (xi3 - xi2)
+
+
+@njit(cache=True)
+def _element_of(node_x: NDArray[np.float64], x: float, guess: int) -> int:
+    e = max(0, min(guess, node_x.size - 2))
+    while e < node_x.size - 2 and x > node_x[e + 1]:
+        e += 1
+    while e > 0 and x < node_x[e]:
+        e -= 1
+    return e
+
+
+@njit(cache=True)
+def _element_dofs(line: ContactLine, e: int, dofs: NDArray[np.int64]) -> None:
+    dofs[0] = line.cw_dof[e, 0]
+    dofs[1] = line.cw_dof[e, 1]
+    dofs[2] = line.cw_dof[e + 1, 0]
+    dofs[3] = line.cw_dof[e + 1, 1]
+
+
+@njit(cache=True)
+def _node_slot(op: LinearOperator, line: ContactLine, work: Workspace, node: int, keep: int,
+               counters: NDArray[np.int64]) -> int:
+    """Slot of the cache holding S⁻¹ e for the w and theta DOFs of ``node`` (computed if needed)."""
+    for s in range(2):
+        if work.node_of_slot[s] == node:
+            return s
+    slot = 0
+    if work.node_of_slot[0] == keep:
+        slot = 1
+    tol = line.params[5]
+    for c in range(2):
+        lo = work.node_win[slot, c, 0]
+        hi = work.node_win[slot, c, 1]
+        col = work.node_cols[slot, c]
+        col[lo:hi] = 0.0
+        dof = line.cw_dof[node, c]
+        if dof < 0:
+            work.node_win[slot, c, 0] = 0
+            work.node_win[slot, c, 1] = 0
+            continue
+        work.source[dof] = 1.0
+        lo, hi = truncated_solve(op.factor_t, op.inv_diag, work.source, dof, dof, tol, col)
+        work.source[dof] = 0.0
+        work.node_win[slot, c, 0] = lo
+        work.node_win[slot, c, 1] = hi
+        counters[C_COLUMNS] += 1
+    work.node_of_slot[slot] = node
+    return slot
+
+
+@njit(cache=True)
+def _col_at(work: Workspace, slot: int, c: int, dof: int) -> float:
+    if dof < work.node_win[slot, c, 0] or dof >= work.node_win[slot, c, 1]:
+        return 0.0
+    return work.node_cols[slot, c, dof]
+
+
+@njit(cache=True)
+def _dropper_at(drop: DropperOps, e: int, dof: int) -> float:
+    if dof < 0:
+        return 0.0
+    i = dof - drop.col_start[e]
+    if i < 0 or i >= drop.col_ptr[e + 1] - drop.col_ptr[e]:
+        return 0.0
+    return drop.col_val[drop.col_ptr[e] + i]
+
+
+# --------------------------------------------------------------------------------------------
+# Time loop
+# --------------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _solve_small(a: NDArray[np.float64], b: NDArray[np.float64], m: int) -> None:
+    """Gaussian elimination with partial pivoting on the leading m x m block; b is overwritten."""
+    for col in range(m):
+        piv = col
+        best = abs(a[col, col])
+        for r in range(col + 1, m):
+            if abs(a[r, col]) > best:
+                best = abs(a[r, col])
+                piv = r
+        if piv != col:
+            for c in range(m):
+                tmp = a[col, c]
+                a[col, c] = a[piv, c]
+                a[piv, c] = tmp
+            tmp = b[col]
+            b[col] = b[piv]
+            b[piv] = tmp
+        inv = 1.0 / a[col, col]
+        for r in range(col + 1, m):
+            factor = a[r, col] * inv
+            if factor != 0.0:
+                for c in range(col, m):
+                    a[r, c] -= factor * a[col, c]
+                b[r] -= factor * b[col]
+    for r in range(m - 1, -1, -1):
+        s = b[r]
+        for c in range(r + 1, m):
+            s -= a[r, c] * b[c]
+        b[r] = s / a[r, r]
+
+
+@njit(cache=True)
+def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: PantographOps,
+              state: State, work: Workspace, rec: Recorder, k_begin: int, k_end: int) -> None:
+    """Advance the state from step k_begin to k_end (exclusive of k_begin, inclusive of k_end)."""
+    coef = op.coef
+    a0, a1, a2, a3, a4, a5 = coef[A0], coef[A1], coef[A2], coef[A3], coef[A4], coef[A5]
+    alpha, cm, ck, p, q, dt, gamma = (coef[ALPHA], coef[CM], coef[CK], coef[P], coef[Q], coef[DT],
+                                      coef[GAMMA])
+    beta1 = 1.0 + alpha
+    n = state.u.size
+    n_p = state.up.size
+    n_d = drop.mw_dof.size
+    ref_height, speed, x0, kc, prescribed, _tol = (line.params[0], line.params[1], line.params[2],
+                                                   line.params[3], line.params[4], line.params[5])
+    moving_load = prescribed >= 0.0
+    ratio = drop.params[0]
+    slack_modelled = drop.params[1] > 0.5
+    counters = rec.counters
+    record_every = rec.record_every[0]
+    u, v, a = state.u, state.v, state.a
+    rhs, u_next = work.rhs, work.u_next
+    shape = np.zeros(4)
+    dofs = np.zeros(4, dtype=np.int64)
+    prev_dofs = np.zeros(4, dtype=np.int64)
+    slot_of = np.zeros(4, dtype=np.int64)
+    comp_of = np.array([0, 1, 0, 1])
+    z = np.empty(n)
+    h_p = panto.s_inv[0, 0]
+    fc = state.scalars[S_FC]
+
+    for k in range(k_begin + 1, k_end + 1):
+        t = k * dt
+        x = x0 + speed * t
+
+        # ---- linear predictor: y / q + S⁻¹ (M z - alpha F[n]) --------------------------------
+        for i in range(n):
+            ui, vi, ai = u[i], v[i], a[i]
+            damp_term = a1 * ui + a4 * vi + a5 * ai
+            xi = a0 * ui + a2 * vi + a3 * ai + beta1 * cm * damp_term + alpha * cm * vi
+            yi = beta1 * ck * damp_term + alpha * ck * vi + alpha * ui
+            z[i] = xi - (p / q) * yi
+            u_next[i] = yi / q
+        band_matvec(op.mass_t, z, rhs)
+        if alpha != 0.0:
+            e_prev = state.flags[F_ELEMENT]
+            _element_dofs(line, e_prev, prev_dofs)
+            for j in range(4):
+                if prev_dofs[j] >= 0:
+                    rhs[prev_dofs[j]] -= alpha * fc * state.prev_shape[j]
+            for d in range(n_d):
+                c = state.slack_force[d]
+                if c != 0.0:
+                    if drop.mw_dof[d] >= 0:
+                        rhs[drop.mw_dof[d]] -= alpha * c
+                    if drop.cw_dof[d] >= 0:
+                        rhs[drop.cw_dof[d]] += alpha * c
+        cholesky_solve_inplace(op.factor_t, op.inv_diag, rhs)
+        for i in range(n):
+            u_next[i] += rhs[i]
+
+        # ---- pantograph predictor --------------------------------------------------------------
+        for i in range(n_p):
+            acc = panto.force[i]
+            for j in range(n_p):
+                dterm = a1 * state.up[j] + a4 * state.vp[j] + a5 * state.ap[j]
+                acc += panto.mass[i, j] * (a0 * state.up[j] + a2 * state.vp[j] + a3 * state.ap[j])
+                acc += beta1 * panto.damping[i, j] * dterm
+                acc += alpha * (panto.damping[i, j] * state.vp[j] + panto.stiffness[i, j]
+                                * state.up[j])
+            work.rhs_p[i] = acc
+        work.rhs_p[0] += alpha * fc
+        for i in range(n_p):
+            acc = 0.0
+            for j in range(n_p):
+                acc += panto.s_inv[i, j] * work.rhs_p[j]
+            work.up_free[i] = acc
+
+        # ---- contact geometry at x -------------------------------------------------------------
+        e = _element_of(line.node_x, x, state.flags[F_ELEMENT])
+        length = line.node_x[e + 1] - line.node_x[e]
+        _hermite((x - line.node_x[e]) / length, length, shape)
+        _element_dofs(line, e, dofs)
+        z0 = (shape[0] * line.cw_static[e, 0] + shape[1] * line.cw_static[e, 1]
+              + shape[2] * line.cw_static[e + 1, 0] + shape[3] * line.cw_static[e + 1, 1])
+        slot_left = _node_slot(op, line, work, e, e + 1, counters)
+        slot_right = _node_slot(op, line, work, e + 1, e, counters)
+        slot_of[0] = slot_left
+        slot_of[1] = slot_left
+        slot_of[2] = slot_right
+        slot_of[3] = slot_right
+        cw_free = 0.0
+        for j in range(4):
+            if dofs[j] >= 0:
+                cw_free += shape[j] * u_next[dofs[j]]
+        gap_free = ref_height + work.up_free[0] - z0 - cw_free
+        # N · S⁻¹ N: compliance of the catenary at the contact point
+        compliance = 0.0
+        for j in range(4):
+            if dofs[j] < 0:
+                continue
+            for m in range(4):
+                compliance += shape[j] * shape[m] * _col_at(work, slot_of[m], comp_of[m], dofs[j])
+        # free dropper tensions and their coupling to the contact column
+        if slack_modelled:
+            for d in range(n_d):
+                um = u_next[drop.mw_dof[d]] if drop.mw_dof[d] >= 0 else 0.0
+                uc = u_next[drop.cw_dof[d]] if drop.cw_dof[d] >= 0 else 0.0
+                work.t_free[d] = drop.preload[d] + drop.stiffness[d] * (um - uc)
+                g = 0.0
+                for m in range(4):
+                    g += shape[m] * (_col_at(work, slot_of[m], comp_of[m], drop.mw_dof[d])
+                                     - _col_at(work, slot_of[m], comp_of[m], drop.cw_dof[d]))
+                work.g_wc[d] = g
+
+        # ---- active-set iteration on the small system (seed 002 eq 22) ---------------------------
+        contact = state.flags[F_CONTACT] == 1 or moving_load
+        slack = state.slack
+        iterations = 0
+        converged = False
+        while iterations < MAX_ACTIVE_SET_ITERATIONS:
+            iterations += 1
+            n_act = 0
+            if slack_modelled:
+                for d in range(n_d):
+                    if slack[d] == 1:
+                        work.active[n_act] = d
+                        n_act += 1
+            m_sys = n_act + 1
+            sa, sb = work.small_a, work.small_b
+            for r in range(m_sys):
+                for c in range(m_sys):
+                    sa[r, c] = 0.0
+                sb[r] = 0.0
+            # row 0: contact force
+            if moving_load:
+                sa[0, 0] = 1.0
+                sb[0] = prescribed
+            elif contact:
+                sa[0, 0] = 1.0 + kc * beta1 * (h_p + compliance)
+                sb[0] = kc * gap_free
+                for r in range(n_act):
+                    ed = work.active[r]
+                    nw = 0.0
+                    for j in range(4):
+                        nw += shape[j] * _dropper_at(drop, ed, dofs[j])
+                    sa[0, r + 1] = kc * beta1 * nw
+            else:
+                sa[0, 0] = 1.0
+            # rows of slack droppers
+            for r in range(n_act):
+                d = work.active[r]
+                scale = (1.0 - ratio) * drop.stiffness[d] * beta1
+                sa[r + 1, 0] = -scale * work.g_wc[d]
+                for c in range(n_act):
+                    ed = work.active[c]
+                    gw = (_dropper_at(drop, ed, drop.mw_dof[d])
+                          - _dropper_at(drop, ed, drop.cw_dof[d]))
+                    sa[r + 1, c + 1] = -scale * gw
+                sa[r + 1, r + 1] += 1.0
+                sb[r + 1] = (1.0 - ratio) * work.t_free[d]
+            _solve_small(sa, sb, m_sys)
+            fc = sb[0]
+            # check the active set
+            changed = False
+            if not moving_load:
+                if contact:
+                    if fc <= 0.0:
+                        contact = False
+                        changed = True
+                else:
+                    gap = gap_free
+                    for r in range(n_act):
+                        ed = work.active[r]
+                        nw = 0.0
+                        for j in range(4):
+                            nw += shape[j] * _dropper_at(drop, ed, dofs[j])
+                        gap -= beta1 * sb[r + 1] * nw
+                    if gap > 0.0:
+                        contact = True
+                        changed = True
+            if slack_modelled:
+                for d in range(n_d):
+                    tension = work.t_free[d] + drop.stiffness[d] * beta1 * fc * work.g_wc[d]
+                    for r in range(n_act):
+                        ed = work.active[r]
+                        gw = (_dropper_at(drop, ed, drop.mw_dof[d])
+                              - _dropper_at(drop, ed, drop.cw_dof[d]))
+                        if gw != 0.0:
+                            tension += drop.stiffness[d] * beta1 * sb[r + 1] * gw
+                    now_slack = 1 if tension < 0.0 else 0
+                    if now_slack != slack[d]:
+                        slack[d] = now_slack
+                        changed = True
+            if not changed:
+                converged = True
+                break
+        counters[C_ITER] += iterations
+        if iterations > counters[C_MAX_ITER]:
+            counters[C_MAX_ITER] = iterations
+        if not converged:
+            counters[C_NONCONV] += 1
+        if not contact:
+            fc = 0.0
+        if fc == 0.0:
+            counters[C_LOSS] += 1
+
+        # ---- update the state ------------------------------------------------------------------
+        if fc != 0.0:
+            for m in range(4):
+                if dofs[m] < 0:
+                    continue
+                s = slot_of[m]
+                c = comp_of[m]
+                lo = work.node_win[s, c, 0]
+                hi = work.node_win[s, c, 1]
+                col = work.node_cols[s, c]
+                w = beta1 * fc * shape[m]
+                for i in range(lo, hi):
+                    u_next[i] += w * col[i]
+        for d in range(n_d):
+            state.slack_force[d] = 0.0
+        for r in range(n_act):
+            d = work.active[r]
+            c_d = sb[r + 1]
+            state.slack_force[d] = c_d
+            start = drop.col_start[d]
+            ptr0 = drop.col_ptr[d]
+            for i in range(drop.col_ptr[d + 1] - ptr0):
+                u_next[start + i] += beta1 * c_d * drop.col_val[ptr0 + i]
+        for i in range(n):
+            a_new = a0 * (u_next[i] - u[i]) - a2 * v[i] - a3 * a[i]
+            v[i] += dt * ((1.0 - gamma) * a[i] + gamma * a_new)
+            a[i] = a_new
+            u[i] = u_next[i]
+        for i in range(n_p):
+            up_new = work.up_free[i] - beta1 * fc * panto.s_inv[i, 0]
+            ap_new = a0 * (up_new - state.up[i]) - a2 * state.vp[i] - a3 * state.ap[i]
+            state.vp[i] += dt * ((1.0 - gamma) * state.ap[i] + gamma * ap_new)
+            state.ap[i] = ap_new
+            state.up[i] = up_new
+        state.scalars[S_FC] = fc
+        state.scalars[S_TIME] = t
+        state.flags[F_CONTACT] = 1 if (contact and fc > 0.0) else 0
+        state.flags[F_ELEMENT] = e
+        for j in range(4):
+            state.prev_shape[j] = shape[j]
+        counters[C_STEPS] += 1
+
+        if k % record_every == 0:
+            record_sample(rec, line, drop, state, k // record_every)
+
+
+@njit(cache=True)
+def contact_wire_height_at(line: ContactLine, u: NDArray[np.float64], x: float,
+                           guess: int) -> float:
+    """Height [m] of the contact wire at position x for displacements u."""
+    e = _element_of(line.node_x, x, guess)
+    length = line.node_x[e + 1] - line.node_x[e]
+    shape = np.empty(4)
+    _hermite((x - line.node_x[e]) / length, length, shape)
+    height = 0.0
+    for j in range(4):
+        node = e + j // 2
+        comp = j % 2
+        value = line.cw_static[node, comp]
+        dof = line.cw_dof[node, comp]
+        if dof >= 0:
+            value += u[dof]
+        height += shape[j] * value
+    return height
+
+
+@njit(cache=True)
+def record_sample(rec: Recorder, line: ContactLine, drop: DropperOps, state: State,
+                  r: int) -> None:
+    """Write the current state into row r of the recorder."""
+    u = state.u
+    t = state.scalars[S_TIME]
+    x = line.params[2] + line.params[1] * t
+    rec.time[r] = t
+    rec.position[r] = x
+    rec.contact_force[r] = state.scalars[S_FC]
+    rec.contact_height[r] = contact_wire_height_at(line, u, x, state.flags[F_ELEMENT])
+    ratio = drop.params[0]
+    for i in range(state.up.size):
+        rec.pantograph_displacement[r, i] = state.up[i]
+        rec.pantograph_acceleration[r, i] = state.ap[i]
+    for s in range(rec.support_dof.size):
+        dof = rec.support_dof[s]
+        rec.support_uplift[r, s] = u[dof] if dof >= 0 else 0.0
+    for d in range(drop.mw_dof.size):
+        um = u[drop.mw_dof[d]] if drop.mw_dof[d] >= 0 else 0.0
+        uc = u[drop.cw_dof[d]] if drop.cw_dof[d] >= 0 else 0.0
+        tension = drop.preload[d] + drop.stiffness[d] * (um - uc)
+        rec.dropper_force[r, d] = tension if tension >= 0.0 else ratio * tension

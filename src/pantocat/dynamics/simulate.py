@@ -1,0 +1,260 @@
+"""From a case to a recorded simulation: the Model -> System -> Result pipeline.
+
+``prepare`` builds everything that does not change during the run (mesh, form finding, assembled
+and factorized matrices, influence columns, initial static equilibrium); ``integrate`` runs the
+compiled time loop in chunks, so that a progress bar can follow it; ``simulate`` does both and
+returns an :class:`xarray.Dataset`.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+from numpy.typing import NDArray
+
+from pantocat import __version__
+from pantocat.dynamics import _kernels as K
+from pantocat.dynamics.integrators import IntegratorCoefficients
+from pantocat.dynamics.pantograph import pantograph_external_force, pantograph_matrices
+from pantocat.fem.assembly import CatenarySystem, assemble_catenary
+from pantocat.fem.banded import cholesky
+from pantocat.fem.mesh import build_mesh
+from pantocat.model.case import Case, check_case
+from pantocat.statics.equilibrium import StaticSolver, StaticState
+from pantocat.statics.form_finding import StaticConfiguration, form_find
+
+COLUMN_TOLERANCE = 1e-17
+"""Influence columns are cut where they fall below this fraction of their peak (round-off level)."""
+
+CHUNK_STEPS = 500
+"""Time steps per call of the compiled loop (progress granularity)."""
+
+
+@dataclass
+class PreparedRun:
+    """Everything the time loop needs, built once per case."""
+
+    case: Case
+    system: CatenarySystem
+    configuration: StaticConfiguration
+    initial: StaticState
+    coefficients: IntegratorCoefficients
+    operator: K.LinearOperator
+    line: K.ContactLine
+    droppers: K.DropperOps
+    pantograph: K.PantographOps
+    n_steps: int
+    moving_force: float | None
+
+    @property
+    def record_every(self) -> int:
+        return self.case.run.record_every
+
+
+def build_system(case: Case) -> tuple[CatenarySystem, StaticConfiguration]:
+    """Mesh, form-find and assemble the catenary of ``case``."""
+    mesh = build_mesh(case.catenary, case.run.element_length)
+    configuration = form_find(case.catenary, mesh)
+    return assemble_catenary(case.catenary, mesh, configuration), configuration
+
+
+def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
+    """Build the time-loop operators and the initial static equilibrium of ``case``.
+
+    Parameters
+    ----------
+    moving_force
+        If given, a constant upward force [N] moves along the contact wire instead of the
+        pantograph (the moving-load verification problem); the pantograph is then ignored.
+    """
+    check_case(case)
+    run = case.run
+    system, configuration = build_system(case)
+    coefficients = IntegratorCoefficients.from_run(run)
+    p, q = coefficients.effective_scalars(system.damping_alpha, system.damping_beta)
+    factor = cholesky(p * system.mass + q * system.stiffness)
+    factor_t = np.ascontiguousarray(factor.T)
+    inv_diag = 1.0 / factor[0].copy()
+    coef = np.array([
+        coefficients.a0, coefficients.a1, coefficients.a2, coefficients.a3, coefficients.a4,
+        coefficients.a5, coefficients.alpha, system.damping_alpha, system.damping_beta, p, q,
+        coefficients.dt, coefficients.gamma,
+    ])
+    operator = K.LinearOperator(factor_t, inv_diag, np.ascontiguousarray(system.mass.T), coef)
+
+    cw_dof = np.ascontiguousarray(system.dof_of[:, [0, 1]])
+    line = K.ContactLine(
+        node_x=system.mesh.node_x.copy(),
+        cw_dof=cw_dof,
+        cw_static=np.ascontiguousarray(system.contact_wire_static),
+        params=np.array([
+            system.reference_height, run.speed, run.start_position, run.contact_stiffness,
+            -1.0 if moving_force is None else float(moving_force), COLUMN_TOLERANCE,
+        ]),
+    )
+    drop = system.droppers
+    starts, ptr, values = K.dropper_columns(factor_t, inv_diag, drop.messenger_dof,
+                                            drop.contact_dof, COLUMN_TOLERANCE)
+    droppers = K.DropperOps(
+        mw_dof=drop.messenger_dof, cw_dof=drop.contact_dof, stiffness=drop.stiffness,
+        preload=drop.preload, col_start=starts, col_ptr=ptr, col_val=values,
+        params=np.array([drop.compression_ratio, 1.0 if drop.compression_ratio < 1.0 else 0.0]),
+    )
+    mass_p, damping_p, stiffness_p = pantograph_matrices(case.pantograph)
+    force_p = pantograph_external_force(case.pantograph, run.speed)
+    s_p = coefficients.a0 * mass_p + (1 + coefficients.alpha) * (
+        coefficients.a1 * damping_p + stiffness_p)
+    pantograph = K.PantographOps(mass_p, damping_p, stiffness_p, np.linalg.inv(s_p), force_p)
+
+    solver = StaticSolver(system)
+    if moving_force is None:
+        initial = solver.solve(run.start_position,
+                               pantograph=(stiffness_p, force_p, run.contact_stiffness))
+    else:
+        initial = solver.solve(run.start_position, force=moving_force)
+        initial = StaticState(initial.displacement, np.zeros(len(case.pantograph.masses)),
+                              initial.contact_force, initial.slack, initial.slack_force)
+    return PreparedRun(case, system, configuration, initial, coefficients, operator, line,
+                       droppers, pantograph, run.n_steps, moving_force)
+
+
+def _initial_state(prepared: PreparedRun) -> K.State:
+    n = prepared.system.n_dofs
+    n_p = prepared.pantograph.mass.shape[0]
+    n_d = prepared.droppers.mw_dof.size
+    initial = prepared.initial
+    element = prepared.system.mesh.element_at(prepared.case.run.start_position)
+    return K.State(
+        u=initial.displacement.copy(), v=np.zeros(n), a=np.zeros(n),
+        up=initial.pantograph_displacement.astype(float).copy(), vp=np.zeros(n_p),
+        ap=np.zeros(n_p),
+        slack_force=initial.slack_force.copy(), slack=initial.slack.astype(np.int8),
+        scalars=np.array([initial.contact_force, 0.0]),
+        flags=np.array([1 if initial.contact_force > 0 else 0, element], dtype=np.int64),
+        prev_shape=_shape_at(prepared, prepared.case.run.start_position),
+    )
+
+
+def _shape_at(prepared: PreparedRun, x: float) -> NDArray[np.float64]:
+    from pantocat.fem.elements.beam_tensioned import hermite_shape_functions
+
+    mesh = prepared.system.mesh
+    e = mesh.element_at(x)
+    length = mesh.node_x[e + 1] - mesh.node_x[e]
+    return hermite_shape_functions((x - mesh.node_x[e]) / length, length)
+
+
+def _workspace(prepared: PreparedRun) -> K.Workspace:
+    n = prepared.system.n_dofs
+    n_d = prepared.droppers.mw_dof.size
+    n_p = prepared.pantograph.mass.shape[0]
+    return K.Workspace(
+        rhs=np.zeros(n), u_next=np.zeros(n), source=np.zeros(n), node_cols=np.zeros((2, 2, n)),
+        node_win=np.zeros((2, 2, 2), dtype=np.int64), node_of_slot=np.full(2, -1, dtype=np.int64),
+        t_free=np.zeros(n_d), g_wc=np.zeros(n_d), active=np.zeros(n_d, dtype=np.int64),
+        small_a=np.zeros((n_d + 1, n_d + 1)), small_b=np.zeros(n_d + 1), rhs_p=np.zeros(n_p),
+        up_free=np.zeros(n_p),
+    )
+
+
+def _recorder(prepared: PreparedRun) -> K.Recorder:
+    n_rec = prepared.n_steps // prepared.record_every + 1
+    n_p = prepared.pantograph.mass.shape[0]
+    n_s = prepared.system.support_contact_dof.size
+    n_d = prepared.droppers.mw_dof.size
+    return K.Recorder(
+        record_every=np.array([prepared.record_every], dtype=np.int64),
+        support_dof=prepared.system.support_contact_dof.copy(),
+        time=np.zeros(n_rec), position=np.zeros(n_rec), contact_force=np.zeros(n_rec),
+        contact_height=np.zeros(n_rec), pantograph_displacement=np.zeros((n_rec, n_p)),
+        pantograph_acceleration=np.zeros((n_rec, n_p)), support_uplift=np.zeros((n_rec, n_s)),
+        dropper_force=np.zeros((n_rec, n_d)), counters=np.zeros(6, dtype=np.int64),
+    )
+
+
+def integrate(prepared: PreparedRun,
+              progress: Callable[[int, int], None] | None = None) -> tuple[K.Recorder, float]:
+    """Run the time loop; return the recorder and the time-stepping wall time [s].
+
+    ``progress(done_steps, total_steps)`` is called after every chunk.
+    """
+    state = _initial_state(prepared)
+    work = _workspace(prepared)
+    rec = _recorder(prepared)
+    K.record_sample(rec, prepared.line, prepared.droppers, state, 0)
+    start = _time.perf_counter()
+    k = 0
+    while k < prepared.n_steps:
+        k_next = min(prepared.n_steps, k + CHUNK_STEPS)
+        K.run_steps(prepared.operator, prepared.line, prepared.droppers, prepared.pantograph,
+                    state, work, rec, k, k_next)
+        k = k_next
+        if progress is not None:
+            progress(k, prepared.n_steps)
+    wall = _time.perf_counter() - start
+    return rec, wall
+
+
+COUNTER_NAMES = ("active_set_iterations", "max_active_set_iterations", "unconverged_steps",
+                 "contact_loss_steps", "influence_columns", "steps")
+
+
+def to_dataset(prepared: PreparedRun, rec: K.Recorder, wall_s: float) -> xr.Dataset:
+    """Self-describing result: signals with units, the normalized case and solver counters."""
+    from pantocat.io.case_file import dump_case
+
+    system = prepared.system
+    mesh = system.mesh
+    counters = {name: int(v) for name, v in zip(COUNTER_NAMES, rec.counters, strict=True)}
+    n_rec = int(rec.time.size)
+    simulated_s = float(prepared.n_steps * prepared.coefficients.dt)
+    ds = xr.Dataset(
+        data_vars={
+            "position": ("time", rec.position, {"units": "m",
+                                                "long_name": "contact-point position"}),
+            "contact_force": ("time", rec.contact_force, {"units": "N",
+                                                          "long_name": "contact force (raw)"}),
+            "contact_height": ("time", rec.contact_height, {
+                "units": "m", "long_name": "contact-wire height at the contact point"}),
+            "pantograph_displacement": (("time", "mass"), rec.pantograph_displacement, {
+                "units": "m", "long_name": "pantograph mass position above nominal wire height"}),
+            "pantograph_acceleration": (("time", "mass"), rec.pantograph_acceleration, {
+                "units": "m/s^2", "long_name": "pantograph mass acceleration"}),
+            "support_uplift": (("time", "support"), rec.support_uplift, {
+                "units": "m", "long_name": "contact-wire uplift at the steady arm"}),
+            "dropper_force": (("time", "dropper"), rec.dropper_force.astype(np.float32), {
+                "units": "N", "long_name": "dropper tension"}),
+        },
+        coords={
+            "time": ("time", rec.time, {"units": "s"}),
+            "mass": ("mass", np.arange(rec.pantograph_displacement.shape[1]),
+                     {"long_name": "pantograph mass index, 0 = head"}),
+            "support_position": ("support", mesh.support_x, {"units": "m"}),
+            "dropper_position": ("dropper", mesh.dropper_x, {"units": "m"}),
+        },
+        attrs={
+            "title": prepared.case.title or "pantocat simulation",
+            "pantocat_version": __version__,
+            "case_toml": dump_case(prepared.case),
+            "simulated_s": simulated_s,
+            "wall_s": float(wall_s),
+            "n_dofs": system.n_dofs,
+            "half_bandwidth": system.bandwidth,
+            "n_samples": n_rec,
+            "moving_force_N": -1.0 if prepared.moving_force is None else prepared.moving_force,
+            **{f"counter_{k}": v for k, v in counters.items()},
+        },
+    )
+    return ds
+
+
+def simulate(case: Case, progress: Callable[[int, int], None] | None = None,
+             moving_force: float | None = None) -> xr.Dataset:
+    """Simulate ``case`` and return the recorded signals (see :func:`to_dataset`)."""
+    prepared = prepare(case, moving_force=moving_force)
+    rec, wall = integrate(prepared, progress)
+    return to_dataset(prepared, rec, wall)

@@ -1,0 +1,51 @@
+"""Exceptions raised for bad user input.
+
+Every error names the offending field (a dotted path into the case file), the value that was given
+and what is allowed, so that a railway engineer can fix the case file without reading the code. The
+command-line interface turns each of them into a one-line message and exit code 2.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class PantocatError(Exception):
+    """Base class of the errors pantocat raises on purpose."""
+
+
+class CaseError(PantocatError, ValueError):
+    """A case file or model description that cannot be simulated.
+
+    Parameters
+    ----------
+    field
+        Dotted path of the field, e.g. ``"catenary.contact_wire.tension"``.
+    value
+        The value that was given (``None`` when the field is missing).
+    allowed
+        What would be accepted, e.g. ``"> 0 N"``.
+    """
+
+    def __init__(self, field: str, value: Any, allowed: str) -> None:
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{field} = {_short(value)}: {allowed}")
+
+
+class CaseErrors(PantocatError, ValueError):
+    """Several :class:`CaseError` found at once (all fields are checked before giving up)."""
+
+    def __init__(self, errors: list[CaseError]) -> None:
+        self.errors = errors
+        super().__init__("; ".join(str(e) for e in errors))
+
+
+class ResultFileError(PantocatError):
+    """A result file that is missing, truncated or not written by pantocat."""
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."

@@ -1,0 +1,1 @@
+"""Finite-element discretization: mesh, element matrices, banded assembly."""

@@ -1,0 +1,247 @@
+"""Assembly of the wire and catenary matrices (seed 002 eq 5).
+
+The catenary's degrees of freedom are numbered node by node as ``[cw_w, cw_theta, mw_w, mw_theta]``
+(see :mod:`pantocat.fem.mesh`), which keeps the half-bandwidth of K and M at 5. The vertical
+displacements of both wires at the two line ends are fixed (anchored wire ends); these degrees of
+freedom are removed from the system.
+
+Droppers are axial springs between the messenger and contact-wire nodes at the same position, with
+half of the dropper mass and the clamp mass lumped at each end; steady arms are springs to ground
+with a lumped mass on the contact wire; messenger supports are springs to ground. Damping is
+Rayleigh damping of the whole assembled catenary, C = alpha M + beta K.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import scipy.sparse
+from numpy.typing import NDArray
+
+from pantocat.fem.banded import band_from_triplets, pad_band
+from pantocat.fem.elements import beam_tensioned
+from pantocat.fem.mesh import CW_THETA, CW_W, MW_THETA, MW_W, LineMesh
+from pantocat.model.catenary import Catenary, Wire
+
+if TYPE_CHECKING:
+    from pantocat.statics.form_finding import StaticConfiguration
+
+GRAVITY = 9.81
+"""Acceleration of gravity [m/s²]."""
+
+
+def wire_triplets(
+    node_x: NDArray[np.float64], wire: Wire, dof_w: NDArray[np.int64], dof_theta: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+    """Triplets (rows, cols, K values, M values) of one wire's beam elements.
+
+    ``dof_w[i]`` and ``dof_theta[i]`` are the global numbers of node i's displacement and slope.
+    """
+    lengths = np.diff(node_x)
+    n_el = lengths.size
+    dofs = np.stack([dof_w[:-1], dof_theta[:-1], dof_w[1:], dof_theta[1:]], axis=1)
+    k_el = np.empty((n_el, 4, 4))
+    m_el = np.empty((n_el, 4, 4))
+    # Elements of equal length share matrices; meshes have few distinct lengths.
+    unique, inverse = np.unique(np.round(lengths, 12), return_inverse=True)
+    for index, length in enumerate(unique):
+        mask = inverse == index
+        k_el[mask] = beam_tensioned.stiffness_matrix(length, wire.tension, wire.bending_stiffness)
+        m_el[mask] = beam_tensioned.mass_matrix(length, wire.mass_per_length)
+    rows = np.repeat(dofs, 4, axis=1).ravel()
+    cols = np.tile(dofs, (1, 4)).ravel()
+    return rows, cols, k_el.ravel(), m_el.ravel()
+
+
+def wire_gravity_load(node_x: NDArray[np.float64], mass_per_length: float) -> NDArray[np.float64]:
+    """Consistent nodal gravity load of one wire, shape (n_nodes, 2) as (force [N], moment [N·m])."""
+    lengths = np.diff(node_x)
+    q = -mass_per_length * GRAVITY
+    load = np.zeros((node_x.size, 2))
+    element = np.stack([q * lengths / 2, q * lengths**2 / 12, q * lengths / 2, -q * lengths**2 / 12],
+                       axis=1)
+    np.add.at(load[:, 0], np.arange(lengths.size), element[:, 0])
+    np.add.at(load[:, 1], np.arange(lengths.size), element[:, 1])
+    np.add.at(load[:, 0], np.arange(1, lengths.size + 1), element[:, 2])
+    np.add.at(load[:, 1], np.arange(1, lengths.size + 1), element[:, 3])
+    return load
+
+
+def wire_stiffness_sparse(node_x: NDArray[np.float64], wire: Wire) -> scipy.sparse.csr_matrix:
+    """Stiffness of one wire alone with DOFs ``[w0, t0, w1, t1, ...]`` (no supports)."""
+    n = node_x.size
+    dof_w = 2 * np.arange(n)
+    rows, cols, k_vals, _ = wire_triplets(node_x, wire, dof_w, dof_w + 1)
+    return scipy.sparse.csr_matrix((k_vals, (rows, cols)), shape=(2 * n, 2 * n))
+
+
+def wire_band_matrices(
+    node_x: NDArray[np.float64], wire: Wire, pinned_ends: bool = True
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Banded (K, M) of one wire alone, DOFs ``[w0, t0, w1, t1, ...]``.
+
+    With ``pinned_ends`` the end displacements are removed (a simply supported wire); used by the
+    verification cases (taut string, tensioned beam).
+    """
+    n = node_x.size
+    full = np.arange(2 * n)
+    keep = np.ones(2 * n, dtype=bool)
+    if pinned_ends:
+        keep[[0, 2 * (n - 1)]] = False
+    free = np.full(2 * n, -1)
+    free[keep] = np.arange(keep.sum())
+    rows, cols, k_vals, m_vals = wire_triplets(node_x, wire, full[0::2], full[1::2])
+    mask = keep[rows] & keep[cols]
+    r, c = free[rows[mask]], free[cols[mask]]
+    size = int(keep.sum())
+    return band_from_triplets(r, c, k_vals[mask], size), band_from_triplets(r, c, m_vals[mask], size)
+
+
+@dataclass(frozen=True)
+class DropperTable:
+    """Droppers of the assembled catenary (all arrays of shape (n_droppers,)).
+
+    The dropper tension is ``preload + stiffness * (u_mw - u_cw)`` with u the displacement from the
+    static configuration; when negative the dropper is slack (seed 002 eq 15).
+    """
+
+    node: NDArray[np.int64]
+    messenger_dof: NDArray[np.int64]
+    contact_dof: NDArray[np.int64]
+    stiffness: NDArray[np.float64]
+    preload: NDArray[np.float64]
+    unstretched_length: NDArray[np.float64]
+    compression_ratio: float
+
+
+@dataclass(frozen=True)
+class CatenarySystem:
+    """Assembled catenary about its static configuration.
+
+    Attributes
+    ----------
+    dof_of
+        Free-DOF number of (node, component), -1 where fixed; shape (n_nodes, 4).
+    mass, stiffness
+        M [kg] and K [N/m] in lower band storage over the free DOFs.
+    damping_alpha, damping_beta
+        Rayleigh coefficients, C = alpha M + beta K.
+    contact_wire_static
+        Static contact-wire height [m] and slope [-] at every node, shape (n_nodes, 2).
+    support_contact_dof
+        Free DOF of the contact-wire displacement at each support (-1 at the anchored ends).
+    """
+
+    mesh: LineMesh
+    dof_of: NDArray[np.int64]
+    mass: NDArray[np.float64]
+    stiffness: NDArray[np.float64]
+    damping_alpha: float
+    damping_beta: float
+    droppers: DropperTable
+    contact_wire_static: NDArray[np.float64]
+    support_contact_dof: NDArray[np.int64]
+    reference_height: float
+
+    @property
+    def n_dofs(self) -> int:
+        return int(self.mass.shape[1])
+
+    @property
+    def bandwidth(self) -> int:
+        return int(self.mass.shape[0] - 1)
+
+
+def catenary_dof_map(n_nodes: int) -> NDArray[np.int64]:
+    """Free-DOF numbers of each (node, component); the end displacements of both wires are fixed."""
+    fixed = np.zeros((n_nodes, 4), dtype=bool)
+    fixed[[0, -1], CW_W] = True
+    fixed[[0, -1], MW_W] = True
+    dof_of = np.full((n_nodes, 4), -1, dtype=np.int64)
+    dof_of[~fixed] = np.arange(int((~fixed).sum()))
+    return dof_of
+
+
+def full_catenary_triplets(
+    catenary: Catenary, mesh: LineMesh, dropper_stiffness: NDArray[np.float64],
+    dropper_length: NDArray[np.float64],
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+    """Triplets of K and M over all 4 * n_nodes DOFs (fixed ones included), numbered 4 node + comp."""
+    n = mesh.n_nodes
+    node = np.arange(n)
+    parts = [
+        wire_triplets(mesh.node_x, catenary.contact_wire, 4 * node + CW_W, 4 * node + CW_THETA),
+        wire_triplets(mesh.node_x, catenary.messenger_wire, 4 * node + MW_W, 4 * node + MW_THETA),
+    ]
+    rows = [p[0] for p in parts]
+    cols = [p[1] for p in parts]
+    k_vals = [p[2] for p in parts]
+    m_vals = [p[3] for p in parts]
+
+    def add(r: NDArray[np.int64], c: NDArray[np.int64], k: NDArray[np.float64],
+            m: NDArray[np.float64]) -> None:
+        rows.append(r)
+        cols.append(c)
+        k_vals.append(k)
+        m_vals.append(m)
+
+    dropper = catenary.droppers
+    cw = 4 * mesh.dropper_nodes + CW_W
+    mw = 4 * mesh.dropper_nodes + MW_W
+    k = dropper_stiffness
+    zero = np.zeros_like(k)
+    add(np.concatenate([mw, cw, mw, cw]), np.concatenate([mw, cw, cw, mw]),
+        np.concatenate([k, k, -k, -k]), np.concatenate([zero, zero, zero, zero]))
+    half_dropper = 0.5 * dropper.mass_per_length * dropper_length
+    add(cw, cw, zero, half_dropper + dropper.clamp_mass_contact_wire)
+    add(mw, mw, zero, half_dropper + dropper.clamp_mass_messenger_wire)
+
+    supports = mesh.support_nodes
+    ones = np.ones(supports.size)
+    add(4 * supports + CW_W, 4 * supports + CW_W, catenary.steady_arm.stiffness * ones,
+        catenary.steady_arm.mass * ones)
+    add(4 * supports + MW_W, 4 * supports + MW_W, catenary.messenger_support.stiffness * ones,
+        0 * ones)
+    return (np.concatenate(rows), np.concatenate(cols), np.concatenate(k_vals),
+            np.concatenate(m_vals))
+
+
+def assemble_catenary(
+    catenary: Catenary, mesh: LineMesh, configuration: StaticConfiguration
+) -> CatenarySystem:
+    """Assemble M and K about the static configuration found by form finding."""
+    rows, cols, k_vals, m_vals = full_catenary_triplets(
+        catenary, mesh, configuration.dropper_stiffness, configuration.dropper_length
+    )
+    dof_of = catenary_dof_map(mesh.n_nodes)
+    free = dof_of.ravel()
+    mask = (free[rows] >= 0) & (free[cols] >= 0)
+    r, c = free[rows[mask]], free[cols[mask]]
+    n_free = int(free.max()) + 1
+    stiffness = band_from_triplets(r, c, k_vals[mask], n_free)
+    mass = band_from_triplets(r, c, m_vals[mask], n_free)
+    kd = max(stiffness.shape[0], mass.shape[0]) - 1
+    stiffness, mass = pad_band(stiffness, kd), pad_band(mass, kd)
+    droppers = DropperTable(
+        node=mesh.dropper_nodes.copy(),
+        messenger_dof=dof_of[mesh.dropper_nodes, MW_W],
+        contact_dof=dof_of[mesh.dropper_nodes, CW_W],
+        stiffness=configuration.dropper_stiffness.copy(),
+        preload=configuration.dropper_force.copy(),
+        unstretched_length=configuration.dropper_length.copy(),
+        compression_ratio=catenary.droppers.compression_stiffness_ratio,
+    )
+    return CatenarySystem(
+        mesh=mesh,
+        dof_of=dof_of,
+        mass=mass,
+        stiffness=stiffness,
+        damping_alpha=catenary.damping.alpha,
+        damping_beta=catenary.damping.beta,
+        droppers=droppers,
+        contact_wire_static=configuration.contact_wire.copy(),
+        support_contact_dof=dof_of[mesh.support_nodes, CW_W],
+        reference_height=catenary.contact_wire_height,
+    )

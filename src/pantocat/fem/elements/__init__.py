@@ -1,0 +1,1 @@
+"""Element matrices, one element type per module."""

@@ -1,0 +1,97 @@
+"""One-dimensional mesh shared by the contact and messenger wires.
+
+Both wires use the same node positions, so that droppers (vertical) join nodes of equal position.
+Every support and every dropper is a node; between them the wire is split into equal elements no
+longer than the requested element length.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pantocat.model.catenary import Catenary
+
+CW_W, CW_THETA, MW_W, MW_THETA = 0, 1, 2, 3
+"""Component numbers of the four degrees of freedom of a node (contact / messenger wire)."""
+
+
+@dataclass(frozen=True)
+class LineMesh:
+    """Nodes of the line and where the supports and droppers sit.
+
+    Attributes
+    ----------
+    node_x
+        Node positions along the line [m], increasing, shape (n_nodes,).
+    support_nodes
+        Node index of every support, both line ends included, shape (n_spans + 1,).
+    dropper_nodes
+        Node index of every dropper, in line order, shape (n_droppers,).
+    dropper_span
+        Span index (0-based) of every dropper, shape (n_droppers,).
+    """
+
+    node_x: NDArray[np.float64]
+    support_nodes: NDArray[np.int64]
+    dropper_nodes: NDArray[np.int64]
+    dropper_span: NDArray[np.int64]
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.node_x.size)
+
+    @property
+    def element_lengths(self) -> NDArray[np.float64]:
+        return np.diff(self.node_x)
+
+    @property
+    def support_x(self) -> NDArray[np.float64]:
+        return self.node_x[self.support_nodes]
+
+    @property
+    def dropper_x(self) -> NDArray[np.float64]:
+        return self.node_x[self.dropper_nodes]
+
+    def element_at(self, x: float) -> int:
+        """Index of the element containing position x [m] (the last one for x at the end)."""
+        index = int(np.searchsorted(self.node_x, x, side="right")) - 1
+        return min(max(index, 0), self.n_nodes - 2)
+
+
+def build_mesh(catenary: Catenary, element_length: float) -> LineMesh:
+    """Mesh the line with elements no longer than ``element_length`` [m]."""
+    key_x: list[float] = [0.0]
+    kinds: list[tuple[str, int]] = [("support", -1)]
+    offset = 0.0
+    for span_index, span in enumerate(catenary.expanded_spans):
+        for position in span.dropper_positions:
+            key_x.append(offset + position)
+            kinds.append(("dropper", span_index))
+        offset += span.length
+        key_x.append(offset)
+        kinds.append(("support", span_index))
+
+    nodes = [0.0]
+    support_nodes = [0]
+    dropper_nodes: list[int] = []
+    dropper_span: list[int] = []
+    for (a, b), (kind, span_index) in zip(
+        zip(key_x[:-1], key_x[1:], strict=True), kinds[1:], strict=True
+    ):
+        n_elements = max(1, math.ceil((b - a) / element_length - 1e-9))
+        nodes.extend(np.linspace(a, b, n_elements + 1)[1:].tolist())
+        if kind == "support":
+            support_nodes.append(len(nodes) - 1)
+        else:
+            dropper_nodes.append(len(nodes) - 1)
+            dropper_span.append(span_index)
+    return LineMesh(
+        node_x=np.asarray(nodes),
+        support_nodes=np.asarray(support_nodes, dtype=np.int64),
+        dropper_nodes=np.asarray(dropper_nodes, dtype=np.int64),
+        dropper_span=np.asarray(dropper_span, dtype=np.int64),
+    )

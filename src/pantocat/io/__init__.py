@@ -1,0 +1,1 @@
+"""Reading and writing case files and results."""

@@ -1,0 +1,205 @@
+"""A complete simulation case: catenary, pantograph, run and statistics settings.
+
+A case is what a case file (TOML, see :mod:`pantocat.io.case_file`) describes. It is frozen; use
+:func:`replace` to make a variant, which re-validates the whole case.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal
+
+import numpy as np
+
+from pantocat.errors import CaseError, CaseErrors
+from pantocat.model._base import FrozenModel, quantity
+from pantocat.model.catenary import Catenary
+from pantocat.model.pantograph import Pantograph
+
+SCHEMA_VERSION = 1
+
+
+class RunSettings(FrozenModel):
+    """How the pantograph runs and how the equations are discretized."""
+
+    speed_kmh: float = quantity(unit="km/h", description="Train speed.", gt=0, le=600)
+    start_position: float = quantity(
+        unit="m", description="Contact-point position at t = 0 (static equilibrium there).", ge=0
+    )
+    end_position: float = quantity(unit="m", description="Contact-point position at the end.",
+                                   gt=0)
+    time_step: float = quantity(
+        5e-4, unit="s", description="Integration time step.", gt=1e-6, le=0.01
+    )
+    element_length: float = quantity(
+        0.25, unit="m", description="Largest finite-element length of the wires.", gt=0.01, le=5
+    )
+    contact_stiffness: float = quantity(
+        5e4, unit="N/m", description="Penalty stiffness of the contact (seed 002 eq 14).", gt=0,
+        le=1e8,
+    )
+    integrator: Literal["newmark", "hht"] = quantity(
+        "newmark", unit="-", description="Time integrator: Newmark-beta or HHT-alpha."
+    )
+    newmark_beta: float = quantity(
+        0.25, unit="-", description="Newmark beta (newmark only).", gt=0, le=0.5
+    )
+    newmark_gamma: float = quantity(
+        0.5, unit="-", description="Newmark gamma (newmark only).", ge=0.5, le=1
+    )
+    hht_alpha: float = quantity(
+        -0.05, unit="-", description="HHT alpha (hht only; beta, gamma follow from it).",
+        ge=-1 / 3, le=0,
+    )
+    output_interval: float | None = quantity(
+        None, unit="s", description="Sampling interval of the recorded signals (default: the "
+        "time step; must be a whole multiple of it).", gt=0,
+    )
+
+    @property
+    def speed(self) -> float:
+        """Train speed [m/s]."""
+        return self.speed_kmh / 3.6
+
+    @property
+    def record_every(self) -> int:
+        """Number of time steps between two recorded samples."""
+        if self.output_interval is None:
+            return 1
+        return max(1, round(self.output_interval / self.time_step))
+
+    @property
+    def n_steps(self) -> int:
+        """Number of time steps from start to end position."""
+        duration = (self.end_position - self.start_position) / self.speed
+        return max(1, math.ceil(duration / self.time_step - 1e-9))
+
+
+class StatisticsSettings(FrozenModel):
+    """Post-processing of the contact force (EN 50317 / EN 50318)."""
+
+    section: tuple[float, float] = quantity(
+        unit="m", description="Evaluated section [from, to] of contact-point positions."
+    )
+    filter_cutoff: float = quantity(
+        20.0, unit="Hz", description="Low-pass cut-off of the contact force (EN 50317).", gt=0,
+        le=1000,
+    )
+    filter_order: int = quantity(
+        5, unit="-", description="Order of the Butterworth low-pass filter.", ge=1, le=12
+    )
+    filter_zero_phase: bool = quantity(
+        True, unit="-", description="Filter forward and backward (zero phase) if true."
+    )
+
+
+class Case(FrozenModel):
+    """A complete, validated simulation case."""
+
+    schema_version: int = quantity(SCHEMA_VERSION, unit="-", description="Case-file schema.")
+    title: str = quantity("", unit="-", description="Free-text title.")
+    catenary: Catenary = quantity(unit="-", description="The overhead contact line.")
+    pantograph: Pantograph = quantity(unit="-", description="The pantograph.")
+    run: RunSettings = quantity(unit="-", description="Run and discretization settings.")
+    statistics: StatisticsSettings = quantity(unit="-", description="Post-processing settings.")
+
+
+def replace(case: Case, **changes: Any) -> Case:
+    """Return a re-validated copy of ``case`` with nested changes.
+
+    Keys are dotted paths: ``replace(case, **{"run.speed_kmh": 250.0})``.
+    """
+    data = case.model_dump()
+    for path, value in changes.items():
+        target = data
+        *parents, leaf = path.split(".")
+        for key in parents:
+            target = target[key]
+        target[leaf] = value
+    new = Case.model_validate(data)
+    check_case(new)
+    return new
+
+
+def check_case(case: Case) -> None:
+    """Check the relations between fields that single-field validation cannot see.
+
+    Raises
+    ------
+    CaseErrors
+        With one :class:`CaseError` per problem found.
+    """
+    errors: list[CaseError] = []
+    cat, run, stats, panto = case.catenary, case.run, case.statistics, case.pantograph
+    length = cat.length
+
+    if case.schema_version != SCHEMA_VERSION:
+        errors.append(CaseError("schema_version", case.schema_version, f"must be {SCHEMA_VERSION}"))
+    if run.start_position >= length:
+        errors.append(CaseError("run.start_position", run.start_position,
+                                f"must be < the line length {length:g} m"))
+    if not run.start_position < run.end_position <= length:
+        errors.append(CaseError("run.end_position", run.end_position,
+                                f"must be in ({run.start_position:g}, {length:g}] m"))
+    lo, hi = stats.section
+    if not run.start_position <= lo < hi <= run.end_position:
+        errors.append(CaseError(
+            "statistics.section", list(stats.section),
+            f"must satisfy start_position ({run.start_position:g}) <= from < to <= "
+            f"end_position ({run.end_position:g}) m"))
+
+    wave_speed = min(cat.contact_wire.wave_speed, cat.messenger_wire.wave_speed)
+    if run.speed >= wave_speed:
+        errors.append(CaseError(
+            "run.speed_kmh", run.speed_kmh,
+            f"must be below the wire wave speed {wave_speed * 3.6:.1f} km/h (sqrt(T / rho A))"))
+
+    # The contact point must not skip an element in one step, or the contact position is not
+    # resolved by the mesh.
+    max_dt_mesh = run.element_length / run.speed
+    if run.time_step > max_dt_mesh:
+        errors.append(CaseError(
+            "run.time_step", run.time_step,
+            f"must be <= element_length / speed = {max_dt_mesh:.3g} s (the contact point may not "
+            "cross more than one element per step)"))
+    # EN 50317 asks for > 200 Hz sampling for a 20 Hz low-pass; keep 10 samples per cut-off period.
+    sample_interval = run.time_step * run.record_every
+    max_sample = 1.0 / (10.0 * stats.filter_cutoff)
+    if sample_interval > max_sample * (1 + 1e-9):
+        field = "run.output_interval" if run.output_interval is not None else "run.time_step"
+        errors.append(CaseError(
+            field, sample_interval,
+            f"must be <= 1 / (10 x filter_cutoff) = {max_sample:.3g} s to resolve the "
+            f"{stats.filter_cutoff:g} Hz statistics band"))
+    if run.output_interval is not None:
+        ratio = run.output_interval / run.time_step
+        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+            errors.append(CaseError("run.output_interval", run.output_interval,
+                                    f"must be a whole multiple of time_step ({run.time_step:g} s)"))
+    # The pantograph's fastest mode, with the contact spring on the head, needs >= 10 steps.
+    f_max = pantograph_max_frequency(panto, run.contact_stiffness)
+    if run.time_step > 1.0 / (10.0 * f_max):
+        errors.append(CaseError(
+            "run.time_step", run.time_step,
+            f"must be <= {1.0 / (10.0 * f_max):.3g} s: 10 steps per period of the pantograph's "
+            f"highest mode ({f_max:.1f} Hz with the contact stiffness)"))
+    shortest_gap = min(
+        min(np.diff((0.0, *s.dropper_positions, s.length))) for s in cat.spans
+    )
+    if run.element_length > shortest_gap:
+        errors.append(CaseError(
+            "run.element_length", run.element_length,
+            f"must be <= the shortest distance between droppers and supports ({shortest_gap:g} m)"))
+    if errors:
+        raise CaseErrors(errors)
+
+
+def pantograph_max_frequency(pantograph: Pantograph, contact_stiffness: float) -> float:
+    """Highest natural frequency [Hz] of the pantograph with the contact spring on its head."""
+    from pantocat.dynamics.pantograph import pantograph_matrices
+
+    mass, _, stiffness = pantograph_matrices(pantograph)
+    stiffness = stiffness.copy()
+    stiffness[0, 0] += contact_stiffness
+    eig = np.linalg.eigvals(np.linalg.solve(mass, stiffness)).real
+    return float(np.sqrt(max(eig.max(), 0.0)) / (2 * np.pi))

@@ -1,0 +1,195 @@
+"""Declaration of a simple (messenger + contact wire) catenary in the vertical plane.
+
+All quantities are SI: metres, newtons, kilograms, seconds. Positions along the line are measured
+in metres from the first support. The model follows seed 002 §2.3.1.2: contact and messenger wires
+as tensioned Euler–Bernoulli beams, droppers as tension-only bars with clamp masses, steady arms as
+spring–mass systems, messenger supports as springs, Rayleigh damping.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import model_validator
+
+from pantocat.model._base import FrozenModel, quantity
+
+
+class Wire(FrozenModel):
+    """A tensioned wire (contact or messenger) modelled as an Euler–Bernoulli beam."""
+
+    tension: float = quantity(unit="N", description="Mechanical tension of the wire.", gt=0, le=1e6)
+    mass_per_length: float = quantity(
+        unit="kg/m", description="Mass per unit length of the wire.", gt=0, le=100
+    )
+    bending_stiffness: float = quantity(
+        unit="N·m²", description="Bending stiffness EI of the wire.", ge=0, le=1e6
+    )
+    axial_stiffness: float | None = quantity(
+        None,
+        unit="N",
+        description=(
+            "Axial stiffness EA. Kept with the model for wear and tension studies; the 2D vertical "
+            "model runs at constant tension and does not use it."
+        ),
+        gt=0,
+        le=1e10,
+    )
+
+    @property
+    def wave_speed(self) -> float:
+        """Transverse wave speed sqrt(T / rho A) of the wire [m/s]."""
+        return float((self.tension / self.mass_per_length) ** 0.5)
+
+
+class Span(FrozenModel):
+    """A span between two supports, with its droppers.
+
+    ``repeat`` writes several identical consecutive spans in one table.
+    """
+
+    length: float = quantity(unit="m", description="Span length between supports.", gt=1, le=200)
+    dropper_positions: tuple[float, ...] = quantity(
+        unit="m", description="Dropper positions measured from the span's first support."
+    )
+    repeat: int = quantity(1, unit="-", description="Number of identical spans.", ge=1, le=1000)
+
+    @model_validator(mode="after")
+    def _droppers_inside(self) -> Span:
+        positions = self.dropper_positions
+        if any(b <= a for a, b in zip(positions, positions[1:], strict=False)):
+            raise ValueError(
+                f"dropper_positions {list(positions)} must be strictly increasing"
+            )
+        if positions and (positions[0] <= 0.0 or positions[-1] >= self.length):
+            raise ValueError(
+                f"dropper_positions {list(positions)} must lie strictly between 0 and the span "
+                f"length {self.length} m"
+            )
+        return self
+
+
+class Droppers(FrozenModel):
+    """Dropper properties shared by all droppers of the catenary.
+
+    Exactly one of ``stiffness`` (spring rate per dropper) and ``axial_stiffness`` (EA, the spring
+    rate then being EA / L_d with the dropper length of seed 002 eq 13) must be given.
+    """
+
+    stiffness: float | None = quantity(
+        None, unit="N/m", description="Axial spring rate of every dropper.", gt=0, le=1e9
+    )
+    axial_stiffness: float | None = quantity(
+        None, unit="N", description="Axial stiffness EA of the dropper wire.", gt=0, le=1e10
+    )
+    mass_per_length: float = quantity(
+        0.0, unit="kg/m", description="Dropper mass per length (lumped half at each end).", ge=0,
+        le=10,
+    )
+    clamp_mass_contact_wire: float = quantity(
+        0.0, unit="kg", description="Clamp mass on the contact wire.", ge=0, le=10
+    )
+    clamp_mass_messenger_wire: float = quantity(
+        0.0, unit="kg", description="Clamp mass on the messenger wire.", ge=0, le=10
+    )
+    compression_stiffness_ratio: float = quantity(
+        0.0,
+        unit="-",
+        description=(
+            "Stiffness in compression relative to tension (0 = slack droppers, seed 002 eq 15; "
+            "1 = linear droppers)."
+        ),
+        ge=0,
+        le=1,
+    )
+
+    @model_validator(mode="after")
+    def _one_stiffness(self) -> Droppers:
+        if (self.stiffness is None) == (self.axial_stiffness is None):
+            raise ValueError("give exactly one of 'stiffness' [N/m] or 'axial_stiffness' [N]")
+        return self
+
+
+class SteadyArm(FrozenModel):
+    """Registration (steady) arm holding the contact wire at each support: a spring and a mass."""
+
+    stiffness: float = quantity(
+        unit="N/m", description="Vertical stiffness at the contact wire.", ge=0, le=1e9
+    )
+    mass: float = quantity(0.0, unit="kg", description="Mass lumped on the contact wire.", ge=0,
+                           le=100)
+
+
+class MessengerSupport(FrozenModel):
+    """Vertical elasticity of the messenger-wire support (cantilever) at each support."""
+
+    stiffness: float = quantity(unit="N/m", description="Vertical stiffness.", gt=0, le=1e10)
+
+
+class RayleighDamping(FrozenModel):
+    """Proportional damping C = alpha M + beta K of the whole catenary (seed 002 §2.3.1.2.1.1)."""
+
+    alpha: float = quantity(0.0, unit="1/s", description="Mass-proportional coefficient.", ge=0,
+                            le=100)
+    beta: float = quantity(0.0, unit="s", description="Stiffness-proportional coefficient.", ge=0,
+                           le=0.1)
+
+
+class Catenary(FrozenModel):
+    """A simple catenary: one contact wire hung from one messenger wire by droppers."""
+
+    name: str = quantity("", unit="-", description="Free-text name of the catenary.")
+    spans: tuple[Span, ...] = quantity(unit="-", description="Spans in order along the line.",
+                                       min_length=1)
+    contact_wire: Wire = quantity(unit="-", description="Contact wire.")
+    messenger_wire: Wire = quantity(unit="-", description="Messenger (catenary) wire.")
+    droppers: Droppers = quantity(unit="-", description="Dropper properties.")
+    steady_arm: SteadyArm = quantity(unit="-", description="Steady arm at every support.")
+    messenger_support: MessengerSupport = quantity(
+        unit="-", description="Messenger support at every support."
+    )
+    damping: RayleighDamping = quantity(
+        RayleighDamping(), unit="-", description="Rayleigh damping of the catenary."
+    )
+    contact_wire_height: float = quantity(
+        5.3, unit="m", description="Contact wire height above rail at the supports.", gt=3, le=8
+    )
+    system_height: float = quantity(
+        unit="m", description="Messenger above contact wire at the supports (encumbrance).",
+        gt=0.1, le=5,
+    )
+    pre_sag: float = quantity(
+        0.0, unit="m", description="Contact-wire sag at mid-span (positive downwards).", ge=-0.5,
+        le=0.5,
+    )
+    pre_sag_shape: Literal["supports", "outer_droppers"] = quantity(
+        "supports",
+        unit="-",
+        description=(
+            "Parabola of the pre-sag: zero at the supports, or zero at the first and last "
+            "dropper of each span."
+        ),
+    )
+
+    @property
+    def span_lengths(self) -> tuple[float, ...]:
+        """Length of every span, repeats expanded [m]."""
+        return tuple(s.length for s in self.spans for _ in range(s.repeat))
+
+    @property
+    def expanded_spans(self) -> tuple[Span, ...]:
+        """One :class:`Span` per physical span (``repeat`` expanded)."""
+        return tuple(s for s in self.spans for _ in range(s.repeat))
+
+    @property
+    def length(self) -> float:
+        """Total line length [m]."""
+        return float(sum(self.span_lengths))
+
+    @property
+    def support_positions(self) -> tuple[float, ...]:
+        """Positions of all supports, both line ends included [m]."""
+        positions = [0.0]
+        for length in self.span_lengths:
+            positions.append(positions[-1] + length)
+        return tuple(positions)

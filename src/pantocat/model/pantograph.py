@@ -1,0 +1,85 @@
+"""Declaration of a lumped-mass pantograph (seed 002 eq 3, seed 003 Fig 2).
+
+The pantograph is a vertical chain of masses numbered from the collector head (index 0, in contact
+with the wire) down to the frame (last index). Spring and damper ``i`` connect mass ``i`` to mass
+``i + 1``; the last spring and damper connect the last mass to the pantograph base on the roof.
+
+The static uplift force is the net upward force of the raising mechanism after the pantograph's
+own weight is balanced, so the masses carry no gravity load. All springs are unstretched when the
+masses stand at the nominal contact-wire height; the frame spring then takes its share of the
+static force as the pantograph rises (which is why the mean contact force of the EN 50318 model is
+slightly below its 120 N static force).
+"""
+
+from __future__ import annotations
+
+from pydantic import model_validator
+
+from pantocat.model._base import FrozenModel, quantity
+
+
+class AerodynamicForce(FrozenModel):
+    """Aerodynamic uplift F_A = coefficient · v², v the train speed in m/s (seed 001 §3)."""
+
+    coefficient: float = quantity(
+        0.0, unit="N·s²/m²", description="Coefficient c of F_A = c v².", ge=-1, le=1
+    )
+    mass_index: int = quantity(0, unit="-", description="Mass the force acts on (0 = head).", ge=0)
+
+
+class Pantograph(FrozenModel):
+    """A lumped-mass pantograph chain."""
+
+    name: str = quantity("", unit="-", description="Free-text name of the pantograph.")
+    masses: tuple[float, ...] = quantity(
+        unit="kg", description="Masses from the head (contact) down to the frame.", min_length=1,
+        max_length=20,
+    )
+    stiffnesses: tuple[float, ...] = quantity(
+        unit="N/m", description="Spring i joins mass i to mass i+1 (the last one to the base)."
+    )
+    dampings: tuple[float, ...] = quantity(
+        unit="N·s/m", description="Damper i joins mass i to mass i+1 (the last one to the base)."
+    )
+    static_force: float = quantity(
+        unit="N", description="Static uplift force of the raising mechanism.", gt=0, le=1000
+    )
+    static_force_mass_index: int | None = quantity(
+        None, unit="-", description="Mass the static force acts on (default: the last, the frame).",
+        ge=0,
+    )
+    aerodynamic: AerodynamicForce = quantity(
+        AerodynamicForce(), unit="-", description="Aerodynamic uplift law."
+    )
+
+    @model_validator(mode="after")
+    def _consistent_chain(self) -> Pantograph:
+        n = len(self.masses)
+        if any(m <= 0 or m > 1000 for m in self.masses):
+            raise ValueError(f"masses {list(self.masses)} must each be > 0 and <= 1000 kg")
+        for label, values in (("stiffnesses", self.stiffnesses), ("dampings", self.dampings)):
+            if len(values) != n:
+                raise ValueError(
+                    f"{label} has {len(values)} values; it needs one per mass ({n})"
+                )
+            if any(v < 0 for v in values):
+                raise ValueError(f"{label} {list(values)} must all be >= 0")
+        if any(k <= 0 for k in self.stiffnesses[:-1]):
+            raise ValueError(
+                f"stiffnesses {list(self.stiffnesses)}: the springs between masses must be > 0 N/m "
+                "(only the last, to the base, may be 0)"
+            )
+        if self.static_force_mass_index is not None and self.static_force_mass_index >= n:
+            raise ValueError(
+                f"static_force_mass_index {self.static_force_mass_index} must be < {n}"
+            )
+        if self.aerodynamic.mass_index >= n:
+            raise ValueError(f"aerodynamic.mass_index {self.aerodynamic.mass_index} must be < {n}")
+        return self
+
+    @property
+    def force_mass_index(self) -> int:
+        """Index of the mass the static force acts on."""
+        if self.static_force_mass_index is None:
+            return len(self.masses) - 1
+        return self.static_force_mass_index

@@ -1,0 +1,1 @@
+"""Signal processing: filters and contact-force statistics."""

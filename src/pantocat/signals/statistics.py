@@ -1,0 +1,80 @@
+"""Standard contact-force statistics over an evaluated section (EN 50317 / EN 50318).
+
+The contact force is low-pass filtered over the whole run (so the filter's start-up lies outside
+the section), then the samples whose contact point lies in the evaluated section give:
+
+- mean ``Fm``, standard deviation ``sigma`` (population, ddof = 0);
+- statistical maximum and minimum ``Fm +- 3 sigma``;
+- actual maximum and minimum of the filtered force;
+- maximum uplift of the contact wire at the steady arms inside the section over the whole run
+  (unfiltered);
+- percentage of contact loss: share of the section's raw (unfiltered) samples with zero force.
+
+Quality criteria (marked unconfirmed in the reference notes, seed 000 §4.1 and §5):
+``sigma / Fm < 0.3`` and ``Fm - 3 sigma > 0``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import xarray as xr
+
+from pantocat.model.case import StatisticsSettings
+from pantocat.signals.filters import lowpass
+
+
+@dataclass(frozen=True)
+class ContactForceStatistics:
+    """Statistics of the filtered contact force over the evaluated section."""
+
+    mean_N: float
+    std_N: float
+    stat_max_N: float
+    stat_min_N: float
+    max_N: float
+    min_N: float
+    max_uplift_support_mm: float
+    contact_loss_pct: float
+    sigma_over_mean: float
+    criterion_sigma_over_mean_lt_0_3: bool
+    criterion_stat_min_gt_0: bool
+    section_from_m: float
+    section_to_m: float
+    n_samples: int
+
+    def to_dict(self) -> dict[str, float | int | bool]:
+        return asdict(self)
+
+
+def contact_force_statistics(result: xr.Dataset,
+                             settings: StatisticsSettings) -> ContactForceStatistics:
+    """Compute the standard statistics of a simulation result (see the module docstring)."""
+    time = result["time"].values
+    fs = 1.0 / float(np.median(np.diff(time)))
+    raw = result["contact_force"].values
+    filtered = lowpass(raw, fs, settings.filter_cutoff, settings.filter_order,
+                       settings.filter_zero_phase)
+    position = result["position"].values
+    lo, hi = settings.section
+    inside = (position >= lo) & (position <= hi)
+    if inside.sum() < 2:
+        raise ValueError(f"the evaluated section [{lo}, {hi}] m holds fewer than 2 samples")
+    section = filtered[inside]
+    mean = float(section.mean())
+    std = float(section.std())
+    supports = result["support_position"].values
+    in_section = (supports >= lo - 1e-9) & (supports <= hi + 1e-9)
+    uplift = result["support_uplift"].values[:, in_section]
+    max_uplift = float(uplift.max()) * 1000.0 if uplift.size else float("nan")
+    loss = float(np.mean(raw[inside] <= 0.0)) * 100.0
+    ratio = std / mean if mean != 0 else float("inf")
+    return ContactForceStatistics(
+        mean_N=mean, std_N=std, stat_max_N=mean + 3 * std, stat_min_N=mean - 3 * std,
+        max_N=float(section.max()), min_N=float(section.min()),
+        max_uplift_support_mm=max_uplift, contact_loss_pct=loss, sigma_over_mean=ratio,
+        criterion_sigma_over_mean_lt_0_3=bool(ratio < 0.3),
+        criterion_stat_min_gt_0=bool(mean - 3 * std > 0), section_from_m=float(lo),
+        section_to_m=float(hi), n_samples=int(inside.sum()),
+    )

@@ -1,0 +1,1 @@
+"""Statics: form finding of the initial configuration, static equilibrium, elasticity."""

@@ -1,0 +1,189 @@
+"""Form finding of the catenary's initial configuration (seed 002 §2.3.1.2.2, eq 12-13).
+
+From the design geometry (contact-wire height at the supports, pre-sag, system height) and the
+wire tensions and masses, find the dropper forces, the messenger-wire shape and the dropper
+lengths such that the contact wire hangs exactly at its target heights at the droppers:
+
+1. The contact wire alone, held at its target heights at the supports (steady arms) and at the
+   droppers, under its own weight and the clamp masses (eq 12): the reactions at the dropper nodes
+   are the dropper forces, those at the supports the steady-arm loads.
+2. The messenger wire alone, held at the supports at contact-wire height + system height, under its
+   own weight, the clamp masses and the dropper forces: its shape, and the messenger-support loads.
+3. The dropper lengths from the distance between the wires (eq 13):
+   ``L_d = (z_mw - z_cw) / (1 + f_d / EA)``, or ``L_d = (z_mw - z_cw) - f_d / k_d`` for a given
+   spring rate k_d.
+
+The wire statics are linear (tensioned beams under small slopes), the same theory as the dynamic
+model, so the assembled system is in exact equilibrium at this configuration. A dropper would
+have to push (negative force) or be shorter than zero when the geometry is impossible; both are
+reported as :class:`~pantocat.errors.CaseError`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
+from numpy.typing import NDArray
+
+from pantocat.errors import CaseError, CaseErrors
+from pantocat.fem.assembly import GRAVITY, wire_gravity_load, wire_stiffness_sparse
+from pantocat.fem.mesh import LineMesh
+from pantocat.model.catenary import Catenary
+
+_DROPPER_WEIGHT_ITERATIONS = 20
+
+
+@dataclass(frozen=True)
+class StaticConfiguration:
+    """Static shape of the catenary without pantograph.
+
+    Attributes
+    ----------
+    contact_wire, messenger_wire
+        Height above rail [m] and slope [-] at every node, shape (n_nodes, 2).
+    dropper_force
+        Dropper tension [N], shape (n_droppers,).
+    dropper_length
+        Unstretched dropper length [m].
+    dropper_stiffness
+        Dropper spring rate [N/m].
+    steady_arm_force, messenger_support_force
+        Upward force carried at each support [N], shape (n_supports,); at the two line ends these
+        are the anchor reactions.
+    contact_wire_target
+        Target contact-wire height at the droppers [m].
+    """
+
+    contact_wire: NDArray[np.float64]
+    messenger_wire: NDArray[np.float64]
+    dropper_force: NDArray[np.float64]
+    dropper_length: NDArray[np.float64]
+    dropper_stiffness: NDArray[np.float64]
+    steady_arm_force: NDArray[np.float64]
+    messenger_support_force: NDArray[np.float64]
+    contact_wire_target: NDArray[np.float64]
+
+
+def contact_wire_targets(catenary: Catenary, mesh: LineMesh) -> NDArray[np.float64]:
+    """Design contact-wire height [m] at every dropper: support height minus the pre-sag parabola."""
+    targets = np.empty(mesh.dropper_nodes.size)
+    spans = catenary.expanded_spans
+    span_start = np.asarray(catenary.support_positions[:-1])
+    for i, (x, span_index) in enumerate(zip(mesh.dropper_x, mesh.dropper_span, strict=True)):
+        span = spans[span_index]
+        s = x - span_start[span_index]
+        if catenary.pre_sag_shape == "supports":
+            a, b = 0.0, span.length
+        else:
+            a, b = span.dropper_positions[0], span.dropper_positions[-1]
+        shape = 4.0 * (s - a) * (b - s) / (b - a) ** 2 if b > a else 0.0
+        targets[i] = catenary.contact_wire_height - catenary.pre_sag * shape
+    return targets
+
+
+def _solve_prescribed(
+    stiffness: scipy.sparse.csr_matrix, load: NDArray[np.float64], prescribed: NDArray[np.int64],
+    values: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Solve K z = f + r with z given at ``prescribed`` DOFs; return z and the reactions r there."""
+    n = load.size
+    is_free = np.ones(n, dtype=bool)
+    is_free[prescribed] = False
+    free = np.flatnonzero(is_free)
+    z = np.zeros(n)
+    z[prescribed] = values
+    k = stiffness.tocsc()
+    rhs = load[free] - k[free][:, prescribed] @ values
+    z[free] = scipy.sparse.linalg.spsolve(k[free][:, free].tocsc(), rhs)
+    reactions = k[prescribed] @ z - load[prescribed]
+    return z, reactions
+
+
+def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
+    """Find the static configuration of ``catenary`` on ``mesh`` (seed 002 eq 12-13)."""
+    node_x = mesh.node_x
+    n = mesh.n_nodes
+    droppers = catenary.droppers
+    dropper_nodes, support_nodes = mesh.dropper_nodes, mesh.support_nodes
+    targets = contact_wire_targets(catenary, mesh)
+    support_cw = np.full(support_nodes.size, catenary.contact_wire_height)
+    support_mw = support_cw + catenary.system_height
+
+    k_cw = wire_stiffness_sparse(node_x, catenary.contact_wire)
+    k_mw = wire_stiffness_sparse(node_x, catenary.messenger_wire)
+    gravity_cw = wire_gravity_load(node_x, catenary.contact_wire.mass_per_length).ravel()
+    gravity_mw = wire_gravity_load(node_x, catenary.messenger_wire.mass_per_length).ravel()
+    gravity_cw[2 * dropper_nodes] -= droppers.clamp_mass_contact_wire * GRAVITY
+    gravity_mw[2 * dropper_nodes] -= droppers.clamp_mass_messenger_wire * GRAVITY
+
+    prescribed_cw = np.concatenate([2 * support_nodes, 2 * dropper_nodes])
+    values_cw = np.concatenate([support_cw, targets])
+    order = np.argsort(prescribed_cw)
+    prescribed_cw, values_cw = prescribed_cw[order], values_cw[order]
+    is_dropper = np.isin(prescribed_cw, 2 * dropper_nodes)
+
+    length = np.full(dropper_nodes.size, catenary.system_height)
+    for _ in range(_DROPPER_WEIGHT_ITERATIONS):
+        half_weight = 0.5 * droppers.mass_per_length * length * GRAVITY
+        load_cw = gravity_cw.copy()
+        load_cw[2 * dropper_nodes] -= half_weight
+        z_cw, reactions_cw = _solve_prescribed(k_cw, load_cw, prescribed_cw, values_cw)
+        dropper_force = reactions_cw[is_dropper]
+        support_force_cw = reactions_cw[~is_dropper]
+
+        load_mw = gravity_mw.copy()
+        load_mw[2 * dropper_nodes] -= half_weight + dropper_force
+        z_mw, support_force_mw = _solve_prescribed(k_mw, load_mw, 2 * support_nodes, support_mw)
+
+        gap = z_mw[2 * dropper_nodes] - z_cw[2 * dropper_nodes]
+        if droppers.stiffness is not None:
+            stiffness = np.full(dropper_nodes.size, droppers.stiffness)
+            new_length = gap - dropper_force / stiffness
+        else:
+            assert droppers.axial_stiffness is not None
+            new_length = gap / (1.0 + dropper_force / droppers.axial_stiffness)
+            stiffness = droppers.axial_stiffness / np.where(new_length > 0, new_length, np.inf)
+        converged = np.max(np.abs(new_length - length)) < 1e-10
+        length = new_length
+        if droppers.mass_per_length == 0.0 or converged:
+            break
+
+    _check_geometry(catenary, mesh, dropper_force, gap, length)
+    return StaticConfiguration(
+        contact_wire=z_cw.reshape(n, 2),
+        messenger_wire=z_mw.reshape(n, 2),
+        dropper_force=dropper_force,
+        dropper_length=length,
+        dropper_stiffness=stiffness,
+        steady_arm_force=support_force_cw,
+        messenger_support_force=support_force_mw,
+        contact_wire_target=targets,
+    )
+
+
+def _check_geometry(
+    catenary: Catenary, mesh: LineMesh, force: NDArray[np.float64], gap: NDArray[np.float64],
+    length: NDArray[np.float64],
+) -> None:
+    errors: list[CaseError] = []
+    bad_force = np.flatnonzero(force <= 0.0)
+    if bad_force.size:
+        i = bad_force[0]
+        errors.append(CaseError(
+            "catenary.pre_sag", catenary.pre_sag,
+            f"the design geometry needs {bad_force.size} dropper(s) to push (first at x = "
+            f"{mesh.dropper_x[i]:.2f} m, force {force[i]:.1f} N); droppers can only pull: reduce "
+            "the pre-sag or move the droppers"))
+    bad_gap = np.flatnonzero((gap <= 0.0) | (length <= 0.0))
+    if bad_gap.size:
+        i = bad_gap[0]
+        errors.append(CaseError(
+            "catenary.system_height", catenary.system_height,
+            f"the messenger wire sags to or below the contact wire ({bad_gap.size} dropper(s), "
+            f"first at x = {mesh.dropper_x[i]:.2f} m, wire gap {gap[i] * 1000:.0f} mm): increase "
+            "the system height or the messenger tension"))
+    if errors:
+        raise CaseErrors(errors)
