@@ -39,12 +39,37 @@ MAX_ACTIVE_SET_ITERATIONS = 100
 
 
 class LinearOperator(NamedTuple):
-    """Factorized effective matrix of the catenary and its mass matrix."""
+    """Factorized effective matrix S = L Lᵀ of the catenary and its mass matrix.
 
-    factor_t: NDArray[np.float64]  # (n, kd+1) Cholesky factor of S, transposed lower band
-    inv_diag: NDArray[np.float64]  # (n,) 1 / L[j, j]
-    mass_t: NDArray[np.float64]  # (n, kd+1) mass matrix, transposed lower band
+    The factor is kept as rows and columns scaled by the diagonal, so that each row of a
+    triangular sweep costs one fused multiply-add on the critical dependency chain:
+    ``forward[i, k] = L[i, i-k] / L[i, i]`` and ``backward[i, k] = L[i+k, i] / L[i, i]``.
+    """
+
+    forward: NDArray[np.float64]  # (n, kd+1), column 0 unused
+    backward: NDArray[np.float64]  # (n, kd+1), column 0 unused
+    inv_diag: NDArray[np.float64]  # (n,) 1 / L[i, i]
+    mass_rows: NDArray[np.float64]  # (n, 2 kd + 1) M[i, i + k - kd], zero outside the matrix
     coef: NDArray[np.float64]  # Newmark / HHT / Rayleigh coefficients, see indices above
+
+
+def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.float64],
+                    coef: NDArray[np.float64]) -> LinearOperator:
+    """Build the kernel's operator from LAPACK lower band storage of L and of M."""
+    kd1, n = factor_lower.shape
+    kd = kd1 - 1
+    diag = factor_lower[0]
+    forward = np.zeros((n, kd1))
+    backward = np.zeros((n, kd1))
+    for k in range(1, kd1):
+        # L[j + k, j] = factor_lower[k, j]
+        backward[: n - k, k] = factor_lower[k, : n - k] / diag[: n - k]
+        forward[k:, k] = factor_lower[k, : n - k] / diag[k:]
+    mass_rows = np.zeros((n, 2 * kd + 1))
+    for k in range(kd1):
+        mass_rows[: n - k, kd + k] = mass_lower[k, : n - k]  # M[i, i + k]
+        mass_rows[k:, kd - k] = mass_lower[k, : n - k]  # M[i, i - k]
+    return LinearOperator(forward, backward, 1.0 / diag, mass_rows, coef)
 
 
 class ContactLine(NamedTuple):
@@ -134,67 +159,105 @@ class Recorder(NamedTuple):
 # --------------------------------------------------------------------------------------------
 
 
-@njit(cache=True)
-def band_matvec(band_t: NDArray[np.float64], x: NDArray[np.float64],
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def band_matvec(rows: NDArray[np.float64], x: NDArray[np.float64],
                 out: NDArray[np.float64]) -> None:
-    """out = A x for symmetric A in transposed lower band storage."""
-    n, kd1 = band_t.shape
-    for i in range(n):
-        out[i] = band_t[i, 0] * x[i]
-    for j in range(n):
-        xj = x[j]
+    """out = A x for A stored by rows, ``rows[i, k] = A[i, i + k - kd]``."""
+    n, width = rows.shape
+    kd = (width - 1) // 2
+    for i in range(min(kd, n)):
         acc = 0.0
-        kmax = min(kd1 - 1, n - 1 - j)
-        for k in range(1, kmax + 1):
-            coeff = band_t[j, k]
-            out[j + k] += coeff * xj
-            acc += coeff * x[j + k]
-        out[j] += acc
+        for k in range(width):
+            j = i + k - kd
+            if 0 <= j < n:
+                acc += rows[i, k] * x[j]
+        out[i] = acc
+    for i in range(kd, n - kd):
+        acc = 0.0
+        for k in range(width):
+            acc += rows[i, k] * x[i + k - kd]
+        out[i] = acc
+    for i in range(max(kd, n - kd), n):
+        acc = 0.0
+        for k in range(width):
+            j = i + k - kd
+            if 0 <= j < n:
+                acc += rows[i, k] * x[j]
+        out[i] = acc
 
 
 @njit(cache=True)
-def cholesky_solve_inplace(factor_t: NDArray[np.float64], inv_diag: NDArray[np.float64],
-                           b: NDArray[np.float64]) -> None:
-    """Overwrite b with A⁻¹ b, A = L Lᵀ, L in transposed lower band storage."""
-    n, kd1 = factor_t.shape
+def cholesky_solve_inplace(op: LinearOperator, b: NDArray[np.float64]) -> None:
+    """Overwrite b with S⁻¹ b (forward then backward sweep of the scaled factor)."""
+    fwd, bwd, inv = op.forward, op.backward, op.inv_diag
+    n, kd1 = fwd.shape
     kd = kd1 - 1
+    if kd == 5 and n > 10:
+        _solve_kd5(fwd, bwd, inv, b)
+        return
     for i in range(n):
-        s = b[i]
-        kmax = min(kd, i)
-        for k in range(kmax, 0, -1):  # newest term last: shorter dependency chain
-            s -= factor_t[i - k, k] * b[i - k]
-        b[i] = s * inv_diag[i]
+        s = b[i] * inv[i]
+        for k in range(min(kd, i), 0, -1):  # newest term last: shortest dependency chain
+            s -= fwd[i, k] * b[i - k]
+        b[i] = s
     for i in range(n - 1, -1, -1):
-        s = b[i]
-        kmax = min(kd, n - 1 - i)
-        for k in range(kmax, 0, -1):
-            s -= factor_t[i, k] * b[i + k]
-        b[i] = s * inv_diag[i]
+        s = b[i] * inv[i]
+        for k in range(min(kd, n - 1 - i), 0, -1):
+            s -= bwd[i, k] * b[i + k]
+        b[i] = s
 
 
 @njit(cache=True)
-def truncated_solve(factor_t: NDArray[np.float64], inv_diag: NDArray[np.float64],
-                    source: NDArray[np.float64], first: int, last: int, tol: float,
-                    out: NDArray[np.float64]) -> tuple[int, int]:
-    """out = A⁻¹ s for s nonzero only on [first, last], truncated where it has decayed.
+def _solve_kd5(fwd: NDArray[np.float64], bwd: NDArray[np.float64], inv: NDArray[np.float64],
+               b: NDArray[np.float64]) -> None:
+    """The sweeps of :func:`cholesky_solve_inplace` unrolled for half-bandwidth 5 (the catenary).
+
+    The older terms are summed apart so that only one multiply-add per row waits for the
+    previous row's result (the sweep is latency-bound, not flop-bound).
+    """
+    n = b.size
+    for i in range(5):
+        s = b[i] * inv[i]
+        for k in range(i, 0, -1):
+            s -= fwd[i, k] * b[i - k]
+        b[i] = s
+    for i in range(5, n):
+        early = b[i] * inv[i] - fwd[i, 5] * b[i - 5] - fwd[i, 4] * b[i - 4]
+        middle = fwd[i, 3] * b[i - 3] + fwd[i, 2] * b[i - 2]
+        b[i] = (early - middle) - fwd[i, 1] * b[i - 1]
+    for i in range(n - 1, n - 6, -1):
+        s = b[i] * inv[i]
+        for k in range(n - 1 - i, 0, -1):
+            s -= bwd[i, k] * b[i + k]
+        b[i] = s
+    for i in range(n - 6, -1, -1):
+        early = b[i] * inv[i] - bwd[i, 5] * b[i + 5] - bwd[i, 4] * b[i + 4]
+        middle = bwd[i, 3] * b[i + 3] + bwd[i, 2] * b[i + 2]
+        b[i] = (early - middle) - bwd[i, 1] * b[i + 1]
+
+
+@njit(cache=True)
+def truncated_solve(op: LinearOperator, source: NDArray[np.float64], first: int, last: int,
+                    tol: float, out: NDArray[np.float64]) -> tuple[int, int]:
+    """out = S⁻¹ s for s nonzero only on [first, last], truncated where it has decayed.
 
     ``out`` must be zero on entry. The forward sweep stops after kd + 1 consecutive entries below
     ``tol`` times the running peak, the backward sweep likewise below ``first``. Returns the
     window [lo, hi) outside which out is zero.
     """
-    n, kd1 = factor_t.shape
+    fwd, bwd, inv = op.forward, op.backward, op.inv_diag
+    n, kd1 = fwd.shape
     kd = kd1 - 1
     peak = 0.0
     small = 0
     hi = n
     for i in range(first, n):
-        s = source[i] if i <= last else 0.0
+        s = source[i] * inv[i] if i <= last else 0.0
         kmax = min(kd, i - first)
         for k in range(kmax, 0, -1):
-            s -= factor_t[i - k, k] * out[i - k]
-        value = s * inv_diag[i]
-        out[i] = value
-        mag = abs(value)
+            s -= fwd[i, k] * out[i - k]
+        out[i] = s
+        mag = abs(s)
         if mag > peak:
             peak = mag
         if i > last and mag <= tol * peak:
@@ -208,13 +271,12 @@ def truncated_solve(factor_t: NDArray[np.float64], inv_diag: NDArray[np.float64]
     small = 0
     lo = 0
     for i in range(hi - 1, -1, -1):
-        s = out[i]
+        s = out[i] * inv[i]
         kmax = min(kd, hi - 1 - i)
         for k in range(kmax, 0, -1):
-            s -= factor_t[i, k] * out[i + k]
-        value = s * inv_diag[i]
-        out[i] = value
-        mag = abs(value)
+            s -= bwd[i, k] * out[i + k]
+        out[i] = s
+        mag = abs(s)
         if mag > peak:
             peak = mag
         if i < first and mag <= tol * peak:
@@ -228,11 +290,10 @@ def truncated_solve(factor_t: NDArray[np.float64], inv_diag: NDArray[np.float64]
 
 
 @njit(cache=True)
-def dropper_columns(factor_t: NDArray[np.float64], inv_diag: NDArray[np.float64],
-                    mw_dof: NDArray[np.int64], cw_dof: NDArray[np.int64], tol: float,
-                    ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+def dropper_columns(op: LinearOperator, mw_dof: NDArray[np.int64], cw_dof: NDArray[np.int64],
+                    tol: float) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
     """Windowed columns S⁻¹ (e_mw - e_cw) of every dropper (see :class:`DropperOps`)."""
-    n = factor_t.shape[0]
+    n = op.inv_diag.size
     n_d = mw_dof.size
     work = np.zeros(n)
     source = np.zeros(n)
@@ -254,7 +315,7 @@ def dropper_columns(factor_t: NDArray[np.float64], inv_diag: NDArray[np.float64]
             chunks.append(np.zeros(0))
             ptr[d + 1] = ptr[d]
             continue
-        lo, hi = truncated_solve(factor_t, inv_diag, source, first, last, tol, work)
+        lo, hi = truncated_solve(op, source, first, last, tol, work)
         chunks.append(work[lo:hi].copy())
         starts[d] = lo
         ptr[d + 1] = ptr[d] + hi - lo
@@ -321,7 +382,7 @@ def _node_slot(op: LinearOperator, line: ContactLine, work: Workspace, node: int
             work.node_win[slot, c, 1] = 0
             continue
         work.source[dof] = 1.0
-        lo, hi = truncated_solve(op.factor_t, op.inv_diag, work.source, dof, dof, tol, col)
+        lo, hi = truncated_solve(op, work.source, dof, dof, tol, col)
         work.source[dof] = 0.0
         work.node_win[slot, c, 0] = lo
         work.node_win[slot, c, 1] = hi
@@ -393,6 +454,15 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
     alpha, cm, ck, p, q, dt, gamma = (coef[ALPHA], coef[CM], coef[CK], coef[P], coef[Q], coef[DT],
                                       coef[GAMMA])
     beta1 = 1.0 + alpha
+    # x = x_u u + x_v v + x_a a and y = y_u u + y_v v + y_a a (see the module docstring)
+    x_u = a0 + beta1 * cm * a1
+    x_v = a2 + beta1 * cm * a4 + alpha * cm
+    x_a = a3 + beta1 * cm * a5
+    y_u = beta1 * ck * a1 + alpha
+    y_v = beta1 * ck * a4 + alpha * ck
+    y_a = beta1 * ck * a5
+    p_over_q = p / q
+    inv_q = 1.0 / q
     n = state.u.size
     n_p = state.up.size
     n_d = drop.mw_dof.size
@@ -421,12 +491,10 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
         # ---- linear predictor: y / q + S⁻¹ (M z - alpha F[n]) --------------------------------
         for i in range(n):
             ui, vi, ai = u[i], v[i], a[i]
-            damp_term = a1 * ui + a4 * vi + a5 * ai
-            xi = a0 * ui + a2 * vi + a3 * ai + beta1 * cm * damp_term + alpha * cm * vi
-            yi = beta1 * ck * damp_term + alpha * ck * vi + alpha * ui
-            z[i] = xi - (p / q) * yi
-            u_next[i] = yi / q
-        band_matvec(op.mass_t, z, rhs)
+            yi = y_u * ui + y_v * vi + y_a * ai
+            z[i] = x_u * ui + x_v * vi + x_a * ai - p_over_q * yi
+            u_next[i] = yi * inv_q
+        band_matvec(op.mass_rows, z, rhs)
         if alpha != 0.0:
             e_prev = state.flags[F_ELEMENT]
             _element_dofs(line, e_prev, prev_dofs)
@@ -440,7 +508,7 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                         rhs[drop.mw_dof[d]] -= alpha * c
                     if drop.cw_dof[d] >= 0:
                         rhs[drop.cw_dof[d]] += alpha * c
-        cholesky_solve_inplace(op.factor_t, op.inv_diag, rhs)
+        cholesky_solve_inplace(op, rhs)
         for i in range(n):
             u_next[i] += rhs[i]
 

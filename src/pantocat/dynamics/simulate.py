@@ -77,14 +77,12 @@ def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
     coefficients = IntegratorCoefficients.from_run(run)
     p, q = coefficients.effective_scalars(system.damping_alpha, system.damping_beta)
     factor = cholesky(p * system.mass + q * system.stiffness)
-    factor_t = np.ascontiguousarray(factor.T)
-    inv_diag = 1.0 / factor[0].copy()
     coef = np.array([
         coefficients.a0, coefficients.a1, coefficients.a2, coefficients.a3, coefficients.a4,
         coefficients.a5, coefficients.alpha, system.damping_alpha, system.damping_beta, p, q,
         coefficients.dt, coefficients.gamma,
     ])
-    operator = K.LinearOperator(factor_t, inv_diag, np.ascontiguousarray(system.mass.T), coef)
+    operator = K.linear_operator(factor, system.mass, coef)
 
     cw_dof = np.ascontiguousarray(system.dof_of[:, [0, 1]])
     line = K.ContactLine(
@@ -97,8 +95,8 @@ def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
         ]),
     )
     drop = system.droppers
-    starts, ptr, values = K.dropper_columns(factor_t, inv_diag, drop.messenger_dof,
-                                            drop.contact_dof, COLUMN_TOLERANCE)
+    starts, ptr, values = K.dropper_columns(operator, drop.messenger_dof, drop.contact_dof,
+                                            COLUMN_TOLERANCE)
     droppers = K.DropperOps(
         mw_dof=drop.messenger_dof, cw_dof=drop.contact_dof, stiffness=drop.stiffness,
         preload=drop.preload, col_start=starts, col_ptr=ptr, col_val=values,
