@@ -187,3 +187,65 @@ def _check_geometry(
             "the system height or the messenger tension"))
     if errors:
         raise CaseErrors(errors)
+
+
+def static_shape(catenary: Catenary, mesh: LineMesh,
+                 configuration: StaticConfiguration) -> tuple[NDArray[np.float64],
+                                                              NDArray[np.float64]]:
+    """Forward static solve from the dropper lengths: heights [m] of both wires at every node.
+
+    An independent check of :func:`form_find`: the assembled catenary (wires, dropper springs of
+    unstretched length ``dropper_length``, steady arms and messenger supports carrying their
+    form-found loads at their design heights) is solved for its equilibrium under gravity, in
+    absolute heights, with tension-only droppers. It must reproduce the target contact-wire
+    heights (seed 000 §3.1 asks for 0.1 mm).
+    """
+    from pantocat.fem.assembly import full_catenary_triplets
+    from pantocat.fem.mesh import CW_W, MW_W
+
+    n = mesh.n_nodes
+    droppers = catenary.droppers
+    rows, cols, k_vals, _ = full_catenary_triplets(
+        catenary, mesh, configuration.dropper_stiffness, configuration.dropper_length)
+    is_dropper = np.zeros(rows.size, dtype=bool)
+    n_wire = 2 * 16 * (n - 1)
+    n_d = mesh.dropper_nodes.size
+    is_dropper[n_wire:n_wire + 4 * n_d] = True
+    dropper_of_entry = np.tile(np.arange(n_d), 4)
+
+    load = np.zeros(4 * n)
+    gw_cw = wire_gravity_load(mesh.node_x, catenary.contact_wire.mass_per_length)
+    gw_mw = wire_gravity_load(mesh.node_x, catenary.messenger_wire.mass_per_length)
+    load[0::4], load[1::4] = gw_cw[:, 0], gw_cw[:, 1]
+    load[2::4], load[3::4] = gw_mw[:, 0], gw_mw[:, 1]
+    cw = 4 * mesh.dropper_nodes + CW_W
+    mw = 4 * mesh.dropper_nodes + MW_W
+    half_weight = 0.5 * droppers.mass_per_length * configuration.dropper_length * GRAVITY
+    load[cw] -= droppers.clamp_mass_contact_wire * GRAVITY + half_weight
+    load[mw] -= droppers.clamp_mass_messenger_wire * GRAVITY + half_weight
+    support_cw = 4 * mesh.support_nodes + CW_W
+    support_mw = 4 * mesh.support_nodes + MW_W
+    design_cw = catenary.contact_wire_height
+    design_mw = design_cw + catenary.system_height
+    load[support_cw] += catenary.steady_arm.stiffness * design_cw + configuration.steady_arm_force
+    load[support_mw] += (catenary.messenger_support.stiffness * design_mw
+                         + configuration.messenger_support_force)
+    spring_term = configuration.dropper_stiffness * configuration.dropper_length
+
+    fixed = np.array([support_cw[0], support_cw[-1], support_mw[0], support_mw[-1]])
+    fixed_values = np.array([design_cw, design_cw, design_mw, design_mw])
+    taut = np.ones(n_d, dtype=bool)
+    for _ in range(_DROPPER_WEIGHT_ITERATIONS):
+        keep = ~is_dropper.copy()
+        keep[n_wire:n_wire + 4 * n_d] = taut[dropper_of_entry]
+        k = scipy.sparse.csr_matrix((k_vals[keep], (rows[keep], cols[keep])), shape=(4 * n, 4 * n))
+        rhs = load.copy()
+        rhs[mw] += np.where(taut, spring_term, 0.0)
+        rhs[cw] -= np.where(taut, spring_term, 0.0)
+        z, _ = _solve_prescribed(k, rhs, fixed, fixed_values)
+        tension = configuration.dropper_stiffness * (z[mw] - z[cw] - configuration.dropper_length)
+        new_taut = tension >= 0.0
+        if np.array_equal(new_taut, taut):
+            break
+        taut = new_taut
+    return z[0::4].copy(), z[2::4].copy()

@@ -1,0 +1,319 @@
+"""Command-line interface. Each command is one call into the API; errors in the input exit with 2.
+
+Exit codes: 0 success, 1 a validation that ran but failed, 2 bad input (case file, arguments,
+result file).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from pantocat import __version__
+from pantocat.errors import CaseError, CaseErrors, PantocatError, ResultFileError
+
+DEFAULT_CASE = "en50318-2002"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if not hasattr(args, "handler"):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.handler(args))
+    except CaseErrors as exc:
+        print("error: the case is not valid:", file=sys.stderr)
+        for err in exc.errors:
+            print(f"  {err}", file=sys.stderr)
+        return 2
+    except (CaseError, ResultFileError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except PantocatError as exc:  # pragma: no cover - other deliberate errors
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:  # pragma: no cover
+        print("interrupted: nothing was written", file=sys.stderr)
+        return 130
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="pantocat", description="Pantograph-catenary dynamic interaction simulation.")
+    parser.add_argument("--version", action="version", version=f"pantocat {__version__}")
+    sub = parser.add_subparsers(title="commands")
+
+    run = sub.add_parser("run", help="simulate a case and write its result directory")
+    run.add_argument("case", nargs="?", default=DEFAULT_CASE,
+                     help=f"case file (TOML) or catalog case name (default: {DEFAULT_CASE})")
+    run.add_argument("-o", "--output", required=True, type=Path, help="result directory")
+    run.add_argument("--overwrite", action="store_true", help="replace an existing directory")
+    _common(run)
+    run.set_defaults(handler=_cmd_run)
+
+    validate = sub.add_parser("validate", help="validate against a standard's reference model")
+    validate.add_argument("standard", choices=["en50318"], help="the standard")
+    validate.add_argument("--speed", type=int, choices=[250, 300], action="append",
+                          help="speed in km/h (repeatable; default both)")
+    _common(validate)
+    validate.set_defaults(handler=_cmd_validate)
+
+    cat = sub.add_parser("catalog", help="list or show built-in catenaries, pantographs, cases")
+    cat_sub = cat.add_subparsers(title="catalog commands")
+    cat_list = cat_sub.add_parser("list", help="list the entries")
+    cat_list.add_argument("--json", action="store_true", help="print JSON")
+    cat_list.set_defaults(handler=_cmd_catalog_list)
+    cat_show = cat_sub.add_parser("show", help="show one entry with its sources and assumptions")
+    cat_show.add_argument("name")
+    cat_show.set_defaults(handler=_cmd_catalog_show)
+
+    el = sub.add_parser("elasticity", help="static elasticity (uplift per unit force) along the line")
+    el.add_argument("case", nargs="?", default=DEFAULT_CASE, help="case file or catalog case")
+    el.add_argument("--force", type=float, default=None,
+                    help="static upward force [N] (default: the pantograph's static force)")
+    el.add_argument("--from", dest="start", type=float, default=None,
+                    help="first position [m] (default: start of the evaluated section)")
+    el.add_argument("--to", dest="end", type=float, default=None,
+                    help="last position [m] (default: end of the evaluated section)")
+    el.add_argument("--step", type=float, default=0.5, help="position step [m] (default 0.5)")
+    el.add_argument("-o", "--output", type=Path, default=None,
+                    help="directory for elasticity.csv and elasticity.png")
+    el.add_argument("--overwrite", action="store_true", help="replace an existing directory")
+    _common(el)
+    el.set_defaults(handler=_cmd_elasticity)
+    return parser
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+
+@contextmanager
+def _progress(quiet: bool, description: str) -> Any:
+    from tqdm import tqdm
+
+    bar = tqdm(total=None, desc=description, unit="step", disable=True if quiet else None,
+               file=sys.stderr, dynamic_ncols=True, leave=False)
+
+    def update(done: int, total: int) -> None:
+        if bar.total != total:
+            bar.reset(total=total)
+        bar.n = done
+        bar.refresh()
+
+    try:
+        yield update
+    finally:
+        bar.close()
+
+
+# ---- commands -----------------------------------------------------------------------------
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from pantocat.dynamics.simulate import simulate
+    from pantocat.io.case_file import dump_case, load_case
+    from pantocat.io.results import (
+        RESULT_FILE,
+        STATISTICS_FILE,
+        atomic_directory,
+        write_dataset,
+        write_json,
+    )
+    from pantocat.report.plots import plot_contact_force
+    from pantocat.signals.statistics import contact_force_statistics
+
+    case = load_case(args.case)
+    output = Path(args.output)
+    with atomic_directory(output, overwrite=args.overwrite) as staging:
+        with _progress(args.quiet, f"simulating {case.title or args.case}") as progress:
+            result = simulate(case, progress=progress)
+        stats = contact_force_statistics(result, case.statistics)
+        summary = statistics_summary(result, stats, case)
+        write_dataset(result, staging / RESULT_FILE)
+        write_json(summary, staging / STATISTICS_FILE)
+        (staging / "case.toml").write_text(dump_case(case), encoding="utf-8")
+        plot_contact_force(result, case.statistics, stats, staging / "contact_force.png")
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        _print_statistics(summary)
+        print(f"results written to {output}")
+    return 0
+
+
+def statistics_summary(result: Any, stats: Any, case: Any) -> dict[str, Any]:
+    """The content of statistics.json."""
+    attrs = result.attrs
+    counters = {k.removeprefix("counter_"): int(v) for k, v in attrs.items()
+                if k.startswith("counter_")}
+    simulated, wall = float(attrs["simulated_s"]), float(attrs["wall_s"])
+    settings = case.statistics
+    return {
+        **stats.to_dict(),
+        "simulated_s": simulated,
+        "wall_s": wall,
+        "realtime_factor": simulated / wall if wall > 0 else None,
+        "filter": {
+            "type": "butterworth-lowpass", "cutoff_hz": settings.filter_cutoff,
+            "order": settings.filter_order, "zero_phase": settings.filter_zero_phase,
+        },
+        "solver": {"n_dofs": int(attrs["n_dofs"]), "half_bandwidth": int(attrs["half_bandwidth"]),
+                   "integrator": case.run.integrator, "time_step_s": case.run.time_step,
+                   "element_length_m": case.run.element_length, **counters},
+        "speed_kmh": case.run.speed_kmh,
+        "pantocat_version": attrs["pantocat_version"],
+    }
+
+
+_ROWS = [
+    ("mean_N", "mean contact force Fm", "N"),
+    ("std_N", "standard deviation", "N"),
+    ("stat_max_N", "statistical maximum Fm + 3 sigma", "N"),
+    ("stat_min_N", "statistical minimum Fm - 3 sigma", "N"),
+    ("max_N", "actual maximum", "N"),
+    ("min_N", "actual minimum", "N"),
+    ("max_uplift_support_mm", "maximum uplift at support", "mm"),
+    ("contact_loss_pct", "contact loss", "%"),
+]
+
+
+def _print_statistics(summary: dict[str, Any]) -> None:
+    print(f"contact force statistics over {summary['section_from_m']:g}-"
+          f"{summary['section_to_m']:g} m at {summary['speed_kmh']:g} km/h "
+          f"(Butterworth {summary['filter']['order']}, {summary['filter']['cutoff_hz']:g} Hz)")
+    for key, label, unit in _ROWS:
+        print(f"  {label:<36} {summary[key]:9.2f} {unit}")
+    print(f"  {'sigma / Fm < 0.3':<36} {'yes' if summary['criterion_sigma_over_mean_lt_0_3'] else 'NO':>9}"
+          f" ({summary['sigma_over_mean']:.3f})")
+    print(f"  {'Fm - 3 sigma > 0':<36} {'yes' if summary['criterion_stat_min_gt_0'] else 'NO':>9}")
+    rt = summary.get("realtime_factor")
+    print(f"  simulated {summary['simulated_s']:.2f} s in {summary['wall_s']:.2f} s"
+          + (f" (realtime factor {rt:.2f})" if rt else ""))
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from pantocat.standards import en50318
+
+    speeds = tuple(sorted(set(args.speed))) if args.speed else en50318.SPEEDS_KMH
+    results = []
+    for speed in speeds:
+        with _progress(args.quiet, f"EN 50318 reference model at {speed} km/h") as progress:
+            results.extend(en50318.validate((speed,), progress=progress))
+    passed = all(r.passed for r in results)
+    if args.json:
+        print(json.dumps({str(r.speed_kmh): r.to_dict() for r in results}, indent=2))
+    else:
+        units = {key: unit for key, _, unit in _ROWS}
+        labels = {key: label for key, label, _ in _ROWS}
+        for r in results:
+            print(f"EN 50318:2002 reference model (reconstruction) at {r.speed_kmh} km/h:")
+            for c in r.checks:
+                mark = "pass" if c.passed else "FAIL"
+                print(f"  {labels[c.key]:<36} {c.value:9.2f} {units[c.key]:<3} "
+                      f"range {c.lower:g} .. {c.upper:g}  {mark}")
+        print("all quantities inside their ranges" if passed
+              else "some quantities are outside their ranges")
+        print("note: the model is a reconstruction; see `pantocat catalog show en50318-2002`")
+    return 0 if passed else 1
+
+
+def _cmd_catalog_list(args: argparse.Namespace) -> int:
+    from pantocat import catalog
+
+    entries = catalog.entries()
+    if args.json:
+        print(json.dumps([{"name": e.name, "kind": e.kind, "title": e.title, "status": e.status}
+                          for e in entries.values()], indent=2))
+        return 0
+    width = max(len(n) for n in entries)
+    for entry in entries.values():
+        print(f"{entry.name:<{width}}  {entry.kind:<10}  {entry.title}")
+    return 0
+
+
+def _cmd_catalog_show(args: argparse.Namespace) -> int:
+    from pantocat import catalog
+
+    entry = catalog.get(args.name, field_name="NAME")
+    print(f"{entry.name} ({entry.kind}): {entry.title}")
+    print(f"status: {entry.status}")
+    _print_list("sources", entry.sources)
+    _print_list("assumed (not from a source)", entry.assumptions)
+    _print_list("caveats", entry.caveats)
+    print("\ndata file:")
+    body = entry.text.split("\n[meta]")[0].rstrip()
+    print(body)
+    return 0
+
+
+def _print_list(title: str, items: Sequence[str]) -> None:
+    if items:
+        print(f"{title}:")
+        for item in items:
+            print(f"  - {item}")
+
+
+def _cmd_elasticity(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from pantocat.dynamics.simulate import build_system
+    from pantocat.io.case_file import load_case
+    from pantocat.io.results import atomic_directory
+    from pantocat.report.plots import plot_elasticity
+    from pantocat.statics.elasticity import elasticity
+
+    case = load_case(args.case)
+    lo = case.statistics.section[0] if args.start is None else args.start
+    hi = case.statistics.section[1] if args.end is None else args.end
+    length = case.catenary.length
+    if not 0 < lo < hi < length:
+        raise CaseError("--from/--to", [lo, hi], f"must satisfy 0 < from < to < {length:g} m")
+    if not 0 < args.step <= hi - lo:
+        raise CaseError("--step", args.step, f"must be in (0, {hi - lo:g}] m")
+    force = case.pantograph.static_force if args.force is None else args.force
+    if not 0 < force <= 1000:
+        raise CaseError("--force", force, "must be in (0, 1000] N")
+    system, _ = build_system(case)
+    positions = np.arange(lo, hi + 1e-9, args.step)
+    result = elasticity(system, positions, force)
+    e_mm = result.elasticity * 1000.0
+    summary = {
+        "force_N": force, "from_m": lo, "to_m": hi, "step_m": args.step,
+        "elasticity_mean_mm_per_N": float(e_mm.mean()),
+        "elasticity_max_mm_per_N": float(e_mm.max()),
+        "elasticity_min_mm_per_N": float(e_mm.min()),
+        "uniformity": result.uniformity,
+    }
+    if args.output is not None:
+        with atomic_directory(args.output, overwrite=args.overwrite) as staging:
+            rows = "\n".join(f"{x:.3f},{u * 1000:.4f},{e:.6f}"
+                             for x, u, e in zip(positions, result.uplift, e_mm, strict=True))
+            (staging / "elasticity.csv").write_text(
+                "position_m,uplift_mm,elasticity_mm_per_N\n" + rows + "\n", encoding="utf-8")
+            plot_elasticity(positions, e_mm, np.asarray(case.catenary.support_positions),
+                            staging / "elasticity.png",
+                            f"static elasticity under {force:g} N")
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"static elasticity under {force:g} N from {lo:g} to {hi:g} m:")
+        print(f"  mean {summary['elasticity_mean_mm_per_N']:.4f} mm/N, "
+              f"max {summary['elasticity_max_mm_per_N']:.4f}, "
+              f"min {summary['elasticity_min_mm_per_N']:.4f}, "
+              f"uniformity {summary['uniformity']:.3f}")
+    return 0
+
+
+
+
+if __name__ == "__main__":
+    sys.exit(main())

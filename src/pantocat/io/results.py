@@ -1,0 +1,85 @@
+"""Result directories: written atomically, read back with checks.
+
+``pantocat run`` writes into a temporary sibling directory and renames it to the requested name
+only when every file is complete, so an interrupted or failed run leaves nothing half-written.
+A result directory holds::
+
+    result.nc          signals and metadata (NetCDF 4 through xarray / h5netcdf)
+    statistics.json    standard statistics plus simulated_s, wall_s and solver counters
+    contact_force.png  contact force against position
+    case.toml          the fully resolved case
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import shutil
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import xarray as xr
+
+from pantocat.errors import CaseError, ResultFileError
+
+RESULT_FILE = "result.nc"
+STATISTICS_FILE = "statistics.json"
+NETCDF_ENGINE = "h5netcdf"
+
+
+@contextlib.contextmanager
+def atomic_directory(target: Path, overwrite: bool = False) -> Iterator[Path]:
+    """Yield a temporary directory that becomes ``target`` when the block succeeds.
+
+    On error the temporary directory is removed and ``target`` is left as it was.
+    """
+    target = Path(target)
+    if target.exists() and not overwrite and (not target.is_dir() or any(target.iterdir())):
+        raise CaseError("-o/--output", str(target),
+                        "already exists and is not empty (use --overwrite to replace it)")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
+    try:
+        yield staging
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    if target.exists():
+        trash = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
+        target.rename(trash / target.name)
+        staging.rename(target)
+        shutil.rmtree(trash, ignore_errors=True)
+    else:
+        staging.rename(target)
+
+
+def write_dataset(dataset: xr.Dataset, path: Path) -> None:
+    """Write signals to NetCDF with compression of the large variables."""
+    encoding = {name: {"zlib": True, "complevel": 4} for name in dataset.data_vars
+                if dataset[name].ndim == 2}
+    dataset.to_netcdf(path, engine=NETCDF_ENGINE, encoding=encoding)
+
+
+def read_dataset(path: Path) -> xr.Dataset:
+    """Read a result file written by :func:`write_dataset`; raise ResultFileError if it is not."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / RESULT_FILE
+    if not path.is_file():
+        raise ResultFileError(f"{path}: no such result file")
+    try:
+        with xr.open_dataset(path, engine=NETCDF_ENGINE) as ds:
+            dataset = ds.load()
+    except Exception as exc:  # h5py raises OSError, xarray ValueError on corrupt files
+        raise ResultFileError(f"{path}: not a readable NetCDF result file ({exc})") from None
+    missing = [v for v in ("contact_force", "position", "support_uplift")
+               if v not in dataset.variables]
+    if missing or "pantocat_version" not in dataset.attrs:
+        raise ResultFileError(f"{path}: not a pantocat result (missing {missing or 'metadata'})")
+    return dataset
+
+
+def write_json(data: dict[str, Any], path: Path) -> None:
+    path.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n", encoding="utf-8")

@@ -1,0 +1,59 @@
+"""Matplotlib figures of a simulation result (PNG/SVG for papers)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from pantocat.model.case import StatisticsSettings  # noqa: E402
+from pantocat.signals.filters import lowpass  # noqa: E402
+from pantocat.signals.statistics import ContactForceStatistics  # noqa: E402
+
+
+def plot_contact_force(result: xr.Dataset, settings: StatisticsSettings,
+                       statistics: ContactForceStatistics, path: Path) -> None:
+    """Contact force against contact-point position, raw and filtered, with the section marked."""
+    position = result["position"].values
+    raw = result["contact_force"].values
+    fs = 1.0 / float(np.median(np.diff(result["time"].values)))
+    filtered = lowpass(raw, fs, settings.filter_cutoff, settings.filter_order,
+                       settings.filter_zero_phase)
+    fig, ax = plt.subplots(figsize=(10, 4), constrained_layout=True)
+    ax.plot(position, raw, color="0.75", lw=0.6, label="raw")
+    ax.plot(position, filtered, color="C0", lw=1.2,
+            label=f"low-pass {settings.filter_cutoff:g} Hz")
+    lo, hi = settings.section
+    ax.axvspan(lo, hi, color="C2", alpha=0.08, label="evaluated section")
+    ax.axhline(statistics.mean_N, color="C3", lw=0.8, ls="--", label=f"Fm = {statistics.mean_N:.1f} N")
+    for support in result["support_position"].values:
+        if position[0] <= support <= position[-1]:
+            ax.axvline(support, color="0.5", lw=0.4, ls=":")
+    ax.set_xlabel("contact-point position [m]")
+    ax.set_ylabel("contact force [N]")
+    ax.set_title(f"{result.attrs.get('title', '')}: sigma = {statistics.std_N:.1f} N, "
+                 f"max = {statistics.max_N:.0f} N, min = {statistics.min_N:.0f} N")
+    ax.legend(loc="upper right", fontsize=8, ncol=4)
+    ax.set_xlim(position[0], position[-1])
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_elasticity(position: np.ndarray, elasticity_mm_per_n: np.ndarray, supports: np.ndarray,
+                    path: Path, title: str = "") -> None:
+    """Static elasticity [mm/N] along the line."""
+    fig, ax = plt.subplots(figsize=(10, 3.5), constrained_layout=True)
+    ax.plot(position, elasticity_mm_per_n, color="C0")
+    for support in supports:
+        if position[0] <= support <= position[-1]:
+            ax.axvline(support, color="0.5", lw=0.4, ls=":")
+    ax.set_xlabel("position [m]")
+    ax.set_ylabel("elasticity [mm/N]")
+    ax.set_title(title)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,55 @@
+"""The compiled time loop against its plain NumPy twin (pantocat.dynamics._reference)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pantocat.dynamics._reference import reference_run
+from pantocat.dynamics.simulate import integrate, prepare
+from pantocat.io.case_file import case_from_dict
+
+
+def _small_case(integrator: str, speed: float = 300.0, pre_sag: float = 0.0,
+                static_force: float = 120.0) -> object:
+    return case_from_dict({
+        "base": "en50318-2002",
+        "pantograph": {"static_force": static_force},
+        "catenary": {"spans": [{"length": 60.0, "repeat": 4, "dropper_positions":
+                                [5.0, 10.5, 17.0, 23.5, 30.0, 36.5, 43.0, 49.5, 55.0]}],
+                     "pre_sag": pre_sag},
+        "run": {"speed_kmh": speed, "start_position": 60.0, "end_position": 120.0,
+                "integrator": integrator, "element_length": 0.5},
+        "statistics": {"section": [100.0, 120.0]},
+    })
+
+
+@pytest.mark.parametrize("integrator", ["newmark", "hht"])
+def test_kernel_matches_numpy_twin(integrator: str) -> None:
+    case = _small_case(integrator, pre_sag=0.06)
+    prepared = prepare(case)
+    n_steps = 600
+    rec, _ = integrate(prepared)
+    twin = reference_run(prepared, n_steps)
+    kernel_force = rec.contact_force[1:n_steps + 1]
+    # same equations, different operation order: agreement to round-off accumulated over
+    # 600 steps of a non-linear system (contact and slack droppers switch on the same steps)
+    np.testing.assert_allclose(kernel_force, twin["contact_force"], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(rec.pantograph_displacement[1:n_steps + 1, 0], twin["head"],
+                               rtol=0, atol=1e-10)
+    # the run exercised both non-linearities (otherwise this test proves little)
+    assert rec.counters[1] >= 2, "the active set never changed within a step"
+    assert (rec.dropper_force[: n_steps + 1] <= 0.0).any(), "no dropper went slack"
+    assert np.ptp(kernel_force) > 20.0
+
+
+def test_kernel_matches_numpy_twin_with_contact_loss() -> None:
+    case = _small_case("newmark", pre_sag=0.06, static_force=30.0)
+    prepared = prepare(case)
+    n_steps = 600
+    rec, _ = integrate(prepared)
+    twin = reference_run(prepared, n_steps)
+    kernel_force = rec.contact_force[1:n_steps + 1]
+    assert (kernel_force == 0.0).any() and (twin["contact_force"] == 0.0).any(), \
+        "the case was meant to lose contact"
+    np.testing.assert_allclose(kernel_force, twin["contact_force"], rtol=0, atol=1e-6)
