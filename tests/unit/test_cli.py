@@ -7,12 +7,15 @@ six-span variant of the EN 50318 case.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
 import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -290,8 +293,8 @@ def test_foreign_netcdf_is_not_a_result(tmp_path: Path) -> None:
         read_dataset(path)
 
 
-def test_truncated_result_file_raises(finished_run: dict[str, object], tmp_path: Path) -> None:
-    source = Path(str(finished_run["out"])) / "result.nc"
+def test_truncated_result_file_raises(finished_run: Run, tmp_path: Path) -> None:
+    source = finished_run.out / "result.nc"
     data = source.read_bytes()
     path = tmp_path / "result.nc"
     path.write_bytes(data[: len(data) // 2])
@@ -327,24 +330,27 @@ def test_elasticity_bad_arguments_exit_2(tmp_path: Path, capsys: pytest.CaptureF
 # ---- one successful run -------------------------------------------------------------------------
 
 
+class Run(NamedTuple):
+    code: int
+    stdout: str
+    case: Path
+    out: Path
+
+
 @pytest.fixture(scope="module")
-def finished_run(tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
+def finished_run(tmp_path_factory: pytest.TempPathFactory) -> Run:
     base = tmp_path_factory.mktemp("e2e")
     case = _write(base, SHORT_CASE)
     out = base / "out"
-    # capsys is function-scoped; capture stdout by hand for this module-scoped run
-    import contextlib
-    import io
-
-    stdout = io.StringIO()
+    stdout = io.StringIO()  # capsys is function-scoped
     with contextlib.redirect_stdout(stdout):
         code = main(["run", str(case), "-o", str(out), "--quiet", "--json"])
-    return {"code": code, "stdout": stdout.getvalue(), "case": case, "out": out, "base": base}
+    return Run(code, stdout.getvalue(), case, out)
 
 
-def test_run_succeeds_and_writes_the_four_files(finished_run: dict[str, object]) -> None:
-    assert finished_run["code"] == 0
-    out = Path(str(finished_run["out"]))
+def test_run_succeeds_and_writes_the_four_files(finished_run: Run) -> None:
+    assert finished_run.code == 0
+    out = finished_run.out
     assert {p.name for p in out.iterdir()} == RESULT_FILES
     assert _leftovers(out.parent, "out") == []
     for name in RESULT_FILES:
@@ -352,14 +358,14 @@ def test_run_succeeds_and_writes_the_four_files(finished_run: dict[str, object])
     assert (out / "contact_force.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_run_statistics_json(finished_run: dict[str, object]) -> None:
-    out = Path(str(finished_run["out"]))
+def test_run_statistics_json(finished_run: Run) -> None:
+    out = finished_run.out
     stats = json.loads((out / "statistics.json").read_text(encoding="utf-8"))
     for key in STAT_KEYS:
         assert key in stats, key
         assert isinstance(stats[key], float | int) and math.isfinite(stats[key]), key
     # the --json output on stdout is the same summary
-    assert json.loads(str(finished_run["stdout"])) == stats
+    assert json.loads(finished_run.stdout) == stats
     assert stats["speed_kmh"] == 250.0
     assert stats["section_from_m"] == 180.0
     assert stats["section_to_m"] == 240.0
@@ -374,10 +380,10 @@ def test_run_statistics_json(finished_run: dict[str, object]) -> None:
     assert 80.0 < stats["mean_N"] < 160.0
 
 
-def test_run_result_reproduces_statistics(finished_run: dict[str, object]) -> None:
-    out = Path(str(finished_run["out"]))
+def test_run_result_reproduces_statistics(finished_run: Run) -> None:
+    out = finished_run.out
     stats = json.loads((out / "statistics.json").read_text(encoding="utf-8"))
-    case = load_case(Path(str(finished_run["case"])))
+    case = load_case(finished_run.case)
     dataset = read_dataset(out)
     assert "contact_force" in dataset
     again = contact_force_statistics(dataset, case.statistics)
@@ -387,22 +393,22 @@ def test_run_result_reproduces_statistics(finished_run: dict[str, object]) -> No
     assert again.n_samples == stats["n_samples"]
 
 
-def test_run_stores_the_resolved_case(finished_run: dict[str, object]) -> None:
-    out = Path(str(finished_run["out"]))
+def test_run_stores_the_resolved_case(finished_run: Run) -> None:
+    out = finished_run.out
     stored = (out / "case.toml").read_text(encoding="utf-8")
     assert "base" not in stored
-    assert load_case(out / "case.toml") == load_case(Path(str(finished_run["case"])))
+    assert load_case(out / "case.toml") == load_case(finished_run.case)
 
 
-def test_result_directory_can_be_moved(finished_run: dict[str, object], tmp_path: Path) -> None:
+def test_result_directory_can_be_moved(finished_run: Run, tmp_path: Path) -> None:
     moved = tmp_path / "moved"
-    shutil.copytree(Path(str(finished_run["out"])), moved)
+    shutil.copytree(finished_run.out, moved)
     assert read_dataset(moved)["contact_force"].size > 0
 
 
-def test_elasticity_json_and_output(finished_run: dict[str, object], tmp_path: Path,
+def test_elasticity_json_and_output(finished_run: Run, tmp_path: Path,
                                     capsys: pytest.CaptureFixture[str]) -> None:
-    case = Path(str(finished_run["case"]))
+    case = finished_run.case
     out = tmp_path / "el"
     assert main(["elasticity", str(case), "--json", "--step", "2", "-o", str(out)]) == 0
     summary = json.loads(capsys.readouterr().out)
