@@ -10,8 +10,8 @@ The pipeline is ``Case -> CatenarySystem -> simulate -> xarray.Dataset -> statis
 
 __version__ = "0.1.0"
 
-from pantocat.dynamics.simulate import simulate  # noqa: E402
-from pantocat.io.case_file import load_case  # noqa: E402
-from pantocat.signals.statistics import contact_force_statistics  # noqa: E402
+from pantocat.dynamics.simulate import simulate
+from pantocat.io.case_file import load_case
+from pantocat.signals.statistics import contact_force_statistics
 
 __all__ = ["__version__", "contact_force_statistics", "load_case", "simulate"]

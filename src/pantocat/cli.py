@@ -39,6 +39,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PantocatError as exc:  # pragma: no cover - other deliberate errors
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into `head`: not an error
+        sys.stderr.close()
+        return 0
     except KeyboardInterrupt:  # pragma: no cover
         print("interrupted: nothing was written", file=sys.stderr)
         return 130
@@ -66,6 +69,7 @@ def _parser() -> argparse.ArgumentParser:
     validate.set_defaults(handler=_cmd_validate)
 
     cat = sub.add_parser("catalog", help="list or show built-in catenaries, pantographs, cases")
+    cat.set_defaults(handler=lambda _args: (cat.print_help(), 2)[1])
     cat_sub = cat.add_subparsers(title="catalog commands")
     cat_list = cat_sub.add_parser("list", help="list the entries")
     cat_list.add_argument("--json", action="store_true", help="print JSON")
@@ -275,8 +279,9 @@ def _cmd_elasticity(args: argparse.Namespace) -> int:
     lo = case.statistics.section[0] if args.start is None else args.start
     hi = case.statistics.section[1] if args.end is None else args.end
     length = case.catenary.length
-    if not 0 < lo < hi < length:
-        raise CaseError("--from/--to", [lo, hi], f"must satisfy 0 < from < to < {length:g} m")
+    if not 0 <= lo < hi <= length:
+        field = "--from/--to" if (args.start, args.end) != (None, None) else "statistics.section"
+        raise CaseError(field, [lo, hi], f"must satisfy 0 <= from < to <= {length:g} m")
     if not 0 < args.step <= hi - lo:
         raise CaseError("--step", args.step, f"must be in (0, {hi - lo:g}] m")
     force = case.pantograph.static_force if args.force is None else args.force

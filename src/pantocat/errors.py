@@ -47,5 +47,7 @@ class ResultFileError(PantocatError):
 
 
 def _short(value: Any) -> str:
+    if isinstance(value, dict):
+        return "{...}"
     text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."

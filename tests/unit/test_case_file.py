@@ -206,6 +206,8 @@ def test_wrong_schema_version() -> None:
 
 # ---- every error names the field, the value and what is allowed ------------------------------
 
+TABLE = object()  # marks errors of a rule over a whole table
+
 FIELD_ERRORS = [
     pytest.param({"catenary": {"contact_wire": {"tension": -20000.0}}},
                  "catenary.contact_wire.tension", -20000.0, ["> 0", "N"], id="neg-tension"),
@@ -233,16 +235,16 @@ FIELD_ERRORS = [
                  "catenary.contact_wire.tension", "high", ["number"], id="wrong-type"),
     pytest.param({"catenary": {"spans": [{"length": 60.0,
                                           "dropper_positions": [5.0, 30.0, 65.0]}]}},
-                 "catenary.spans[0]", "(table)", ["dropper_positions", "between 0", "60"],
-                 id="dropper-outside"),
+                 "catenary.spans[0].dropper_positions", [5.0, 30.0, 65.0],
+                 ["between 0", "60"], id="dropper-outside"),
     pytest.param({"catenary": {"spans": [{"length": 60.0,
                                           "dropper_positions": [5.0, 30.0, 20.0]}]}},
-                 "catenary.spans[0]", "(table)", ["dropper_positions", "increasing"],
+                 "catenary.spans[0].dropper_positions", [5.0, 30.0, 20.0], ["increasing"],
                  id="dropper-order"),
-    pytest.param({"pantograph": {"stiffnesses": [4200.0]}}, "pantograph", "(table)",
-                 ["stiffnesses", "one per mass"], id="panto-arrays"),
+    pytest.param({"pantograph": {"stiffnesses": [4200.0]}}, "pantograph.stiffnesses", [4200.0],
+                 ["one value per mass"], id="panto-arrays"),
     pytest.param({"catenary": {"droppers": {"axial_stiffness": 1.0e5}}}, "catenary.droppers",
-                 "(table)", ["exactly one", "stiffness"], id="dropper-stiffness-twice"),
+                 TABLE, ["exactly one", "stiffness"], id="dropper-stiffness-twice"),
     pytest.param({"statistics": {"section": [100.0, 780.0]}}, "statistics.section",
                  [100.0, 780.0], ["start_position", "end_position"], id="section-outside-run"),
     pytest.param({"run": {"end_position": 5000.0}}, "run.end_position", 5000.0, ["]"],
@@ -270,19 +272,21 @@ def test_error_names_field_value_and_allowed(tables: dict[str, Any], field: str,
     matching = [e for e in errors if e.field == field]
     assert matching, f"no error for {field}: {[str(e) for e in errors]}"
     err = matching[0]
-    assert err.value == value
     message = str(err)
-    assert message.startswith(f"{field} = {value!r}")
+    if value is TABLE:  # a rule over a whole table: the table is shown as {...}
+        assert isinstance(err.value, dict)
+        assert message.startswith(f"{field} = {{...}}")
+    else:
+        assert err.value == value
+        assert message.startswith(f"{field} = {value!r}")
     for part in allowed:
         assert part in err.allowed, (part, err.allowed)
 
 
-@pytest.mark.xfail(strict=True, reason="src bug: a failing span also gives a spurious "
-                   "'catenary.spans ... tuple should have at least 1 item' error")
 def test_bad_dropper_positions_give_exactly_one_error() -> None:
     errors = _errors(_with(catenary={"spans": [{"length": 60.0,
                                                 "dropper_positions": [5.0, 30.0, 65.0]}]}))
-    assert [e.field for e in errors] == ["catenary.spans[0]"]
+    assert [e.field for e in errors] == ["catenary.spans[0].dropper_positions"]
 
 
 def test_missing_required_fields_are_named() -> None:
@@ -408,8 +412,6 @@ def test_replace_revalidates(en50318: Case) -> None:
         replace(en50318, **{"run.speed_kmh": -1.0})
 
 
-@pytest.mark.xfail(strict=True, reason="src inconsistency: replace() lets pydantic's "
-                   "ValidationError through instead of CaseErrors for single-field errors")
 def test_replace_field_error_is_a_case_error(en50318: Case) -> None:
     with pytest.raises(CaseErrors) as info:
         replace(en50318, **{"run.speed_kmh": -1.0})

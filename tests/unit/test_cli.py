@@ -75,11 +75,11 @@ BAD_CASES = [
                  ["catenary.messenger_wire.tension", "0.0", "> 0"], id="05b-zero-tension"),
     pytest.param(HEAD + "[[catenary.spans]]\nlength = 60.0\n"
                  "dropper_positions = [5.0, 30.0, 65.0]\nrepeat = 20\n",
-                 ["catenary.spans[0]", "dropper_positions", "between 0 and the span length"],
+                 ["catenary.spans[0].dropper_positions", "between 0 and the span length"],
                  id="06-dropper-outside-span"),
     pytest.param(HEAD + "[[catenary.spans]]\nlength = 60.0\n"
                  "dropper_positions = [5.0, 30.0, 20.0]\nrepeat = 20\n",
-                 ["catenary.spans[0]", "dropper_positions", "strictly increasing"],
+                 ["catenary.spans[0].dropper_positions", "strictly increasing"],
                  id="06b-droppers-not-increasing"),
     pytest.param(HEAD + "[statistics]\nsection = [100.0, 780.0]\n",
                  ["statistics.section", "[100.0, 780.0]", "start_position (240)"],
@@ -102,7 +102,7 @@ BAD_CASES = [
                  ["catenary.system_height = 0.15", "messenger wire sags"],
                  id="10b-system-height-too-small"),
     pytest.param(HEAD + "[pantograph]\nstiffnesses = [4200.0]\n",
-                 ["pantograph", "stiffnesses has 1 values", "one per mass (2)"],
+                 ["pantograph.stiffnesses", "one value per mass (2)"],
                  id="11-pantograph-arrays-mismatch"),
     pytest.param('schema_version = 1\nbase = "en50318"\n',
                  ["base = 'en50318'", "en50318-2002", "benchmark-55m"],

@@ -13,6 +13,7 @@ from pantocat.io.case_file import case_from_dict
 def _small_case(integrator: str, speed: float = 300.0, pre_sag: float = 0.0,
                 static_force: float = 120.0) -> object:
     return case_from_dict({
+        "schema_version": 1,
         "base": "en50318-2002",
         "pantograph": {"static_force": static_force},
         "catenary": {"spans": [{"length": 60.0, "repeat": 4, "dropper_positions":

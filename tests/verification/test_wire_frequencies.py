@@ -10,9 +10,9 @@ The generalized eigenvalues of (K, M) from :func:`pantocat.fem.assembly.wire_ban
 and the order of convergence in the element length h is measured. For cubic elements with
 consistent mass the eigenvalue error of a 2m-th order operator is O(h^(2(p + 1 - m))) with p = 3
 (Strang & Fix, *An Analysis of the Finite Element Method*, 1973, §6.3): h^6 for the string
-(m = 1), h^4 for the beam (m = 2). Measured: slope 5.8-6.0 for the string, 3.9-4.0 for a
-bending-dominated beam, ~5.6 for the tension-dominated EN 50318 contact wire (bending adds 3e-4
-to f_5, so the string-like h^6 error dominates at practical h).
+(m = 1), h^4 for the beam (m = 2). Measured: slope 5.7-6.0 for the string, 3.95-4.0 for a
+bending-dominated beam, 5.65-5.9 for the tension-dominated EN 50318 contact wire (bending adds
+3e-4 to f_5, so the string-like h^6 error dominates at practical h).
 """
 
 from __future__ import annotations
@@ -43,12 +43,14 @@ def fe_frequencies(wire: Wire, n_elements: int, n_modes: int = N_MODES) -> NDArr
     return np.sqrt(eig) / (2.0 * np.pi)
 
 
-def slopes(wire: Wire, exact: NDArray[np.float64], meshes: list[int]) -> NDArray[np.float64]:
-    """Least-squares log-log slope of |relative error| vs h, one per mode."""
+def slopes(wire: Wire, exact: NDArray[np.float64], meshes: list[int],
+           first_mode: int = 1) -> NDArray[np.float64]:
+    """Least-squares log-log slope of |relative error| vs h for modes first_mode .. exact.size."""
     h = LENGTH / np.asarray(meshes, dtype=float)
-    errors = np.array([np.abs(fe_frequencies(wire, n) - exact) / exact for n in meshes])
+    errors = np.array([np.abs(fe_frequencies(wire, n, exact.size) - exact) / exact
+                       for n in meshes])[:, first_mode - 1:]
     return np.array([np.polyfit(np.log(h), np.log(errors[:, m]), 1)[0]
-                     for m in range(exact.size)])
+                     for m in range(errors.shape[1])])
 
 
 def test_closed_forms_agree_with_each_other() -> None:
@@ -87,8 +89,9 @@ def test_contact_wire_tensioned_beam_frequencies() -> None:
 def test_string_convergence_rate_is_h6() -> None:
     wire = Wire(tension=TENSION, mass_per_length=MASS, bending_stiffness=0.0)
     exact = taut_string_frequencies(LENGTH, TENSION, MASS, 3)
-    # above the round-off floor (~1e-12): 4 to 32 elements; measured slopes 5.84, 5.88, 5.93
-    rate = slopes(wire, exact, [4, 8, 16, 32])
+    # asymptotic and above the round-off floor (~1e-12): 8 to 32 elements;
+    # measured slopes 5.97, 5.87, 5.73 (modes 1-3)
+    rate = slopes(wire, exact, [8, 16, 32])
     assert np.all(rate >= 6.0 - 0.5), rate
     assert np.all(rate <= 6.0 + 0.5), rate
 
@@ -96,10 +99,9 @@ def test_string_convergence_rate_is_h6() -> None:
 def test_bending_dominated_beam_convergence_rate_is_h4() -> None:
     # T = 1 N: bending dominates every mode (EI k²/T = 0.53 for n = 1), the h^4 regime
     wire = Wire(tension=1.0, mass_per_length=MASS, bending_stiffness=EI_CONTACT)
-    exact = tensioned_beam_frequencies(LENGTH, 1.0, MASS, EI_CONTACT, 5)[1:]
-    rate = slopes(wire, exact, [8, 16, 32, 64])[:]
-    # modes 2-5 (mode 1 reaches the round-off floor at 64 elements); measured 3.99-4.00
-    errors = None  # noqa: F841 (slopes computes them)
+    exact = tensioned_beam_frequencies(LENGTH, 1.0, MASS, EI_CONTACT, 5)
+    # modes 2-5 (mode 1 reaches the round-off floor at 64 elements); measured 3.95-4.00
+    rate = slopes(wire, exact, [8, 16, 32, 64], first_mode=2)
     assert np.all(rate >= 4.0 - 0.5), rate
     assert np.all(rate <= 4.0 + 0.5), rate
 
@@ -107,6 +109,7 @@ def test_bending_dominated_beam_convergence_rate_is_h4() -> None:
 def test_contact_wire_convergence_rate_at_least_h4() -> None:
     wire = Wire(tension=TENSION, mass_per_length=MASS, bending_stiffness=EI_CONTACT)
     exact = tensioned_beam_frequencies(LENGTH, TENSION, MASS, EI_CONTACT, 3)
-    rate = slopes(wire, exact, [4, 8, 16, 32])
-    # asymptotic rate h^4 (beam operator); tension-dominated, it is ~h^6 at these h (5.6-5.9)
+    rate = slopes(wire, exact, [8, 16, 32])
+    # asymptotic rate h^4 (beam operator); tension-dominated, it is ~h^6 at these h
+    # (measured 5.88, 5.79, 5.65)
     assert np.all(rate >= 4.0 - 0.5), rate

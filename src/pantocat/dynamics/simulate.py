@@ -17,7 +17,7 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from pantocat import __version__
-from pantocat.dynamics import _kernels as K
+from pantocat.dynamics import _kernels as kernels
 from pantocat.dynamics.integrators import IntegratorCoefficients
 from pantocat.dynamics.pantograph import pantograph_external_force, pantograph_matrices
 from pantocat.fem.assembly import CatenarySystem, assemble_catenary
@@ -43,10 +43,10 @@ class PreparedRun:
     configuration: StaticConfiguration
     initial: StaticState
     coefficients: IntegratorCoefficients
-    operator: K.LinearOperator
-    line: K.ContactLine
-    droppers: K.DropperOps
-    pantograph: K.PantographOps
+    operator: kernels.LinearOperator
+    line: kernels.ContactLine
+    droppers: kernels.DropperOps
+    pantograph: kernels.PantographOps
     n_steps: int
     moving_force: float | None
 
@@ -82,10 +82,10 @@ def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
         coefficients.a5, coefficients.alpha, system.damping_alpha, system.damping_beta, p, q,
         coefficients.dt, coefficients.gamma,
     ])
-    operator = K.linear_operator(factor, system.mass, coef)
+    operator = kernels.linear_operator(factor, system.mass, coef)
 
     cw_dof = np.ascontiguousarray(system.dof_of[:, [0, 1]])
-    line = K.ContactLine(
+    line = kernels.ContactLine(
         node_x=system.mesh.node_x.copy(),
         cw_dof=cw_dof,
         cw_static=np.ascontiguousarray(system.contact_wire_static),
@@ -95,9 +95,9 @@ def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
         ]),
     )
     drop = system.droppers
-    starts, ptr, values = K.dropper_columns(operator, drop.messenger_dof, drop.contact_dof,
+    starts, ptr, values = kernels.dropper_columns(operator, drop.messenger_dof, drop.contact_dof,
                                             COLUMN_TOLERANCE)
-    droppers = K.DropperOps(
+    droppers = kernels.DropperOps(
         mw_dof=drop.messenger_dof, cw_dof=drop.contact_dof, stiffness=drop.stiffness,
         preload=drop.preload, col_start=starts, col_ptr=ptr, col_val=values,
         params=np.array([drop.compression_ratio, 1.0 if drop.compression_ratio < 1.0 else 0.0]),
@@ -106,7 +106,7 @@ def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
     force_p = pantograph_external_force(case.pantograph, run.speed)
     s_p = coefficients.a0 * mass_p + (1 + coefficients.alpha) * (
         coefficients.a1 * damping_p + stiffness_p)
-    pantograph = K.PantographOps(mass_p, damping_p, stiffness_p, np.linalg.inv(s_p), force_p)
+    pantograph = kernels.PantographOps(mass_p, damping_p, stiffness_p, np.linalg.inv(s_p), force_p)
 
     solver = StaticSolver(system)
     if moving_force is None:
@@ -120,13 +120,12 @@ def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
                        droppers, pantograph, run.n_steps, moving_force)
 
 
-def _initial_state(prepared: PreparedRun) -> K.State:
+def _initial_state(prepared: PreparedRun) -> kernels.State:
     n = prepared.system.n_dofs
     n_p = prepared.pantograph.mass.shape[0]
-    n_d = prepared.droppers.mw_dof.size
     initial = prepared.initial
     element = prepared.system.mesh.element_at(prepared.case.run.start_position)
-    return K.State(
+    return kernels.State(
         u=initial.displacement.copy(), v=np.zeros(n), a=np.zeros(n),
         up=initial.pantograph_displacement.astype(float).copy(), vp=np.zeros(n_p),
         ap=np.zeros(n_p),
@@ -146,11 +145,11 @@ def _shape_at(prepared: PreparedRun, x: float) -> NDArray[np.float64]:
     return hermite_shape_functions((x - mesh.node_x[e]) / length, length)
 
 
-def _workspace(prepared: PreparedRun) -> K.Workspace:
+def _workspace(prepared: PreparedRun) -> kernels.Workspace:
     n = prepared.system.n_dofs
     n_d = prepared.droppers.mw_dof.size
     n_p = prepared.pantograph.mass.shape[0]
-    return K.Workspace(
+    return kernels.Workspace(
         rhs=np.zeros(n), u_next=np.zeros(n), source=np.zeros(n), node_cols=np.zeros((2, 2, n)),
         node_win=np.zeros((2, 2, 2), dtype=np.int64), node_of_slot=np.full(2, -1, dtype=np.int64),
         t_free=np.zeros(n_d), g_wc=np.zeros(n_d), active=np.zeros(n_d, dtype=np.int64),
@@ -159,12 +158,12 @@ def _workspace(prepared: PreparedRun) -> K.Workspace:
     )
 
 
-def _recorder(prepared: PreparedRun) -> K.Recorder:
+def _recorder(prepared: PreparedRun) -> kernels.Recorder:
     n_rec = prepared.n_steps // prepared.record_every + 1
     n_p = prepared.pantograph.mass.shape[0]
     n_s = prepared.system.support_contact_dof.size
     n_d = prepared.droppers.mw_dof.size
-    return K.Recorder(
+    return kernels.Recorder(
         record_every=np.array([prepared.record_every], dtype=np.int64),
         support_dof=prepared.system.support_contact_dof.copy(),
         time=np.zeros(n_rec), position=np.zeros(n_rec), contact_force=np.zeros(n_rec),
@@ -175,7 +174,7 @@ def _recorder(prepared: PreparedRun) -> K.Recorder:
 
 
 def integrate(prepared: PreparedRun,
-              progress: Callable[[int, int], None] | None = None) -> tuple[K.Recorder, float]:
+              progress: Callable[[int, int], None] | None = None) -> tuple[kernels.Recorder, float]:
     """Run the time loop; return the recorder and the time-stepping wall time [s].
 
     ``progress(done_steps, total_steps)`` is called after every chunk.
@@ -183,12 +182,12 @@ def integrate(prepared: PreparedRun,
     state = _initial_state(prepared)
     work = _workspace(prepared)
     rec = _recorder(prepared)
-    K.record_sample(rec, prepared.line, prepared.droppers, state, 0)
+    kernels.record_sample(rec, prepared.line, prepared.droppers, state, 0)
     start = _time.perf_counter()
     k = 0
     while k < prepared.n_steps:
         k_next = min(prepared.n_steps, k + CHUNK_STEPS)
-        K.run_steps(prepared.operator, prepared.line, prepared.droppers, prepared.pantograph,
+        kernels.run_steps(prepared.operator, prepared.line, prepared.droppers, prepared.pantograph,
                     state, work, rec, k, k_next)
         k = k_next
         if progress is not None:
@@ -201,7 +200,7 @@ COUNTER_NAMES = ("active_set_iterations", "max_active_set_iterations", "unconver
                  "contact_loss_steps", "influence_columns", "steps")
 
 
-def to_dataset(prepared: PreparedRun, rec: K.Recorder, wall_s: float) -> xr.Dataset:
+def to_dataset(prepared: PreparedRun, rec: kernels.Recorder, wall_s: float) -> xr.Dataset:
     """Self-describing result: signals with units, the normalized case and solver counters."""
     from pantocat.io.case_file import dump_case
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 from numpy.typing import NDArray
@@ -79,9 +80,7 @@ def build_mesh(catenary: Catenary, element_length: float) -> LineMesh:
     support_nodes = [0]
     dropper_nodes: list[int] = []
     dropper_span: list[int] = []
-    for (a, b), (kind, span_index) in zip(
-        zip(key_x[:-1], key_x[1:], strict=True), kinds[1:], strict=True
-    ):
+    for (a, b), (kind, span_index) in zip(pairwise(key_x), kinds[1:], strict=True):
         n_elements = max(1, math.ceil((b - a) / element_length - 1e-9))
         nodes.extend(np.linspace(a, b, n_elements + 1)[1:].tolist())
         if kind == "support":

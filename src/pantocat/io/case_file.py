@@ -38,7 +38,7 @@ COMPONENTS: dict[str, catalog.Kind] = {"catenary": "catenary", "pantograph": "pa
 def load_case(source: str | Path) -> Case:
     """Load and validate a case from a TOML file path or a catalog case name."""
     if isinstance(source, str) and not source.endswith(".toml") and source in catalog.entries():
-        data: dict[str, Any] = {"base": source}
+        return validate_case_data(resolve({"base": source}, "case", ""))
     else:
         path = Path(source)
         if not path.is_file():
@@ -54,13 +54,24 @@ def load_case(source: str | Path) -> Case:
 
 def case_from_dict(data: dict[str, Any]) -> Case:
     """Resolve catalog bases, validate every field, then check the relations between fields."""
-    if "schema_version" not in data and "base" not in data:
+    if "schema_version" not in data:
         raise CaseError("schema_version", None, "is required (schema_version = 1)")
-    resolved = resolve(data, "case", "")
+    return validate_case_data(resolve(data, "case", ""))
+
+
+def validate_case_data(resolved: dict[str, Any]) -> Case:
+    """Validate plain case data (no ``base`` left); raise CaseErrors listing every problem."""
     try:
         case = Case.model_validate(resolved)
     except ValidationError as exc:
-        raise CaseErrors([_case_error(err) for err in exc.errors()]) from None
+        errors = exc.errors()
+        # a failing list item also makes pydantic report the list as too short: drop that echo
+        locs = [tuple(e["loc"]) for e in errors]
+        errors = [e for e in errors if not (
+            e["type"] == "too_short"
+            and any(len(other) > len(e["loc"]) and other[: len(e["loc"])] == tuple(e["loc"])
+                    for other in locs))]
+        raise CaseErrors([_case_error(err) for err in errors]) from None
     check_case(case)
     return case
 
@@ -129,8 +140,8 @@ def _case_error(err: Any) -> CaseError:
     value = err.get("input")
     if kind in _BOUNDS:
         bound = next(iter(ctx.values()))
-        allowed = f"must be {_BOUNDS[kind]} {bound}{' ' + unit if unit else ''}"
-        allowed += _range_hint(info, unit)
+        allowed = _range_hint(info, unit) or f"must be {_BOUNDS[kind]} {bound:g}"
+        allowed += f" {unit}" if unit else ""
     elif kind == "missing":
         value = None
         allowed = "is required" + (f" [{unit}]" if unit else "")
@@ -142,8 +153,6 @@ def _case_error(err: Any) -> CaseError:
         allowed = f"must be one of {ctx.get('expected')}"
     elif kind == "value_error":
         allowed = str(ctx.get("error", err["msg"]))
-        if isinstance(value, dict):
-            value = "(table)"
     else:
         allowed = err["msg"][0].lower() + err["msg"][1:]
         if unit:
@@ -158,12 +167,12 @@ def _range_hint(info: Any, unit: str) -> str:
     for meta in info.metadata:
         for name in ("gt", "ge"):
             if getattr(meta, name, None) is not None:
-                lo = f"{'>' if name == 'gt' else '>='} {getattr(meta, name)}"
+                lo = f"{'>' if name == 'gt' else '>='} {getattr(meta, name):g}"
         for name in ("lt", "le"):
             if getattr(meta, name, None) is not None:
-                hi = f"{'<' if name == 'lt' else '<='} {getattr(meta, name)}"
+                hi = f"{'<' if name == 'lt' else '<='} {getattr(meta, name):g}"
     if lo and hi:
-        return f" (allowed: {lo} and {hi}{' ' + unit if unit else ''})"
+        return f"must be {lo} and {hi}"
     return ""
 
 

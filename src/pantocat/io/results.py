@@ -39,12 +39,16 @@ def atomic_directory(target: Path, overwrite: bool = False) -> Iterator[Path]:
     if target.exists() and not overwrite and (not target.is_dir() or any(target.iterdir())):
         raise CaseError("-o/--output", str(target),
                         "already exists and is not empty (use --overwrite to replace it)")
+    created = [p for p in (target.parent, *target.parent.parents) if not p.exists()]
     target.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
     try:
         yield staging
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
+        for parent in created:  # innermost first: leave no empty folders we made
+            with contextlib.suppress(OSError):
+                parent.rmdir()
         raise
     if target.exists():
         trash = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))

@@ -96,7 +96,8 @@ class StatisticsSettings(FrozenModel):
 class Case(FrozenModel):
     """A complete, validated simulation case."""
 
-    schema_version: int = quantity(SCHEMA_VERSION, unit="-", description="Case-file schema.")
+    schema_version: int = quantity(SCHEMA_VERSION, unit="-", description="Case-file schema.",
+                                   strict=True)
     title: str = quantity("", unit="-", description="Free-text title.")
     catenary: Catenary = quantity(unit="-", description="The overhead contact line.")
     pantograph: Pantograph = quantity(unit="-", description="The pantograph.")
@@ -116,9 +117,9 @@ def replace(case: Case, **changes: Any) -> Case:
         for key in parents:
             target = target[key]
         target[leaf] = value
-    new = Case.model_validate(data)
-    check_case(new)
-    return new
+    from pantocat.io.case_file import validate_case_data
+
+    return validate_case_data(data)
 
 
 def check_case(case: Case) -> None:

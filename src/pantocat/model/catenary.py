@@ -8,9 +8,10 @@ spring–mass systems, messenger supports as springs, Rayleigh damping.
 
 from __future__ import annotations
 
+from itertools import pairwise
 from typing import Literal
 
-from pydantic import model_validator
+from pydantic import ValidationInfo, field_validator, model_validator
 
 from pantocat.model._base import FrozenModel, quantity
 
@@ -54,19 +55,16 @@ class Span(FrozenModel):
     )
     repeat: int = quantity(1, unit="-", description="Number of identical spans.", ge=1, le=1000)
 
-    @model_validator(mode="after")
-    def _droppers_inside(self) -> Span:
-        positions = self.dropper_positions
-        if any(b <= a for a, b in zip(positions, positions[1:], strict=False)):
-            raise ValueError(
-                f"dropper_positions {list(positions)} must be strictly increasing"
-            )
-        if positions and (positions[0] <= 0.0 or positions[-1] >= self.length):
-            raise ValueError(
-                f"dropper_positions {list(positions)} must lie strictly between 0 and the span "
-                f"length {self.length} m"
-            )
-        return self
+    @field_validator("dropper_positions")
+    @classmethod
+    def _droppers_inside(cls, positions: tuple[float, ...],
+                         info: ValidationInfo) -> tuple[float, ...]:
+        if any(b <= a for a, b in pairwise(positions)):
+            raise ValueError("must be strictly increasing")
+        length = info.data.get("length")
+        if positions and length is not None and (positions[0] <= 0.0 or positions[-1] >= length):
+            raise ValueError(f"must lie strictly between 0 and the span length {length:g} m")
+        return positions
 
 
 class Droppers(FrozenModel):

@@ -13,7 +13,7 @@ slightly below its 120 N static force).
 
 from __future__ import annotations
 
-from pydantic import model_validator
+from pydantic import ValidationInfo, field_validator, model_validator
 
 from pantocat.model._base import FrozenModel, quantity
 
@@ -52,29 +52,33 @@ class Pantograph(FrozenModel):
         AerodynamicForce(), unit="-", description="Aerodynamic uplift law."
     )
 
+    @field_validator("masses")
+    @classmethod
+    def _positive_masses(cls, masses: tuple[float, ...]) -> tuple[float, ...]:
+        if any(m <= 0 or m > 1000 for m in masses):
+            raise ValueError("each mass must be > 0 and <= 1000 kg")
+        return masses
+
+    @field_validator("stiffnesses", "dampings")
+    @classmethod
+    def _one_per_mass(cls, values: tuple[float, ...], info: ValidationInfo) -> tuple[float, ...]:
+        masses = info.data.get("masses")
+        if masses is not None and len(values) != len(masses):
+            raise ValueError(f"needs one value per mass ({len(masses)}), got {len(values)}")
+        if any(v < 0 for v in values):
+            raise ValueError("every value must be >= 0")
+        if info.field_name == "stiffnesses" and any(k <= 0 for k in values[:-1]):
+            raise ValueError("the springs between masses must be > 0 N/m (only the last one, "
+                             "to the base, may be 0)")
+        return values
+
     @model_validator(mode="after")
-    def _consistent_chain(self) -> Pantograph:
+    def _indices_in_chain(self) -> Pantograph:
         n = len(self.masses)
-        if any(m <= 0 or m > 1000 for m in self.masses):
-            raise ValueError(f"masses {list(self.masses)} must each be > 0 and <= 1000 kg")
-        for label, values in (("stiffnesses", self.stiffnesses), ("dampings", self.dampings)):
-            if len(values) != n:
-                raise ValueError(
-                    f"{label} has {len(values)} values; it needs one per mass ({n})"
-                )
-            if any(v < 0 for v in values):
-                raise ValueError(f"{label} {list(values)} must all be >= 0")
-        if any(k <= 0 for k in self.stiffnesses[:-1]):
-            raise ValueError(
-                f"stiffnesses {list(self.stiffnesses)}: the springs between masses must be > 0 N/m "
-                "(only the last, to the base, may be 0)"
-            )
         if self.static_force_mass_index is not None and self.static_force_mass_index >= n:
-            raise ValueError(
-                f"static_force_mass_index {self.static_force_mass_index} must be < {n}"
-            )
+            raise ValueError(f"static_force_mass_index must be < the number of masses ({n})")
         if self.aerodynamic.mass_index >= n:
-            raise ValueError(f"aerodynamic.mass_index {self.aerodynamic.mass_index} must be < {n}")
+            raise ValueError(f"aerodynamic.mass_index must be < the number of masses ({n})")
         return self
 
     @property

@@ -7,13 +7,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import xarray as xr
 
-from pantocat.model.case import StatisticsSettings  # noqa: E402
-from pantocat.signals.filters import lowpass  # noqa: E402
-from pantocat.signals.statistics import ContactForceStatistics  # noqa: E402
+from pantocat.model.case import StatisticsSettings
+from pantocat.signals.filters import lowpass
+from pantocat.signals.statistics import ContactForceStatistics
 
 
 def plot_contact_force(result: xr.Dataset, settings: StatisticsSettings,

@@ -241,9 +241,10 @@ def moving_force_on_string(
     if speed >= c:
         raise ValueError(f"speed must be below the wave speed sqrt(T / rho A) = {c:.6g} m/s")
     x_arr, t_arr = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(t, dtype=float))
-    if np.any((x_arr < 0) | (x_arr > length)):
+    slack = 1e-12  # relative round-off allowed past the ends (e.g. x = v t at t = L / v)
+    if np.any((x_arr < -slack * length) | (x_arr > length * (1 + slack))):
         raise ValueError(f"x must lie in [0, {length}]")
-    if np.any((t_arr < 0) | (t_arr > length / speed * (1 + 1e-12))):
+    if np.any((t_arr < 0) | (t_arr > length / speed * (1 + slack))):
         raise ValueError(f"t must lie in [0, L / v] = [0, {length / speed:.6g}] s")
     shape = x_arr.shape
     xs = x_arr.ravel()
