@@ -1,8 +1,9 @@
 """Compiled banded kernels of the time loop against their NumPy / SciPy twins.
 
 Each kernel of :mod:`pantocat.dynamics._kernels` is compared with a reference computed
-independently: the dense product (built here, not with ``band_to_dense``), :func:`pantocat.fem.banded.band_matvec`,
-:func:`scipy.linalg.cho_solve_banded` on the LAPACK factor. Half-bandwidths 3 (one wire) and 5
+independently: the dense product (built here, not with ``band_to_dense``),
+:func:`pantocat.fem.banded.band_matvec`, :func:`scipy.linalg.cho_solve_banded` on the LAPACK
+factor. Half-bandwidths 3 (one wire) and 5
 (the catenary, whose sweeps are specially unrolled for n > 10) are both covered, with small n to
 reach the edge loops.
 """
@@ -14,9 +15,9 @@ import pytest
 import scipy.linalg
 from numpy.typing import NDArray
 
-from pantocat.dynamics import _kernels as K
+from pantocat.dynamics import _kernels as kernels
 from pantocat.dynamics.simulate import build_system
-from pantocat.fem.assembly import wire_band_matrices
+from pantocat.fem.assembly import CatenarySystem, wire_band_matrices
 from pantocat.fem.banded import band_matvec
 from pantocat.io.case_file import case_from_dict
 from pantocat.model.catenary import Wire
@@ -65,9 +66,10 @@ def random_mass_band(rng: np.random.Generator, n: int, kd: int) -> NDArray[np.fl
     return lower
 
 
-def operator(s_lower: NDArray[np.float64], m_lower: NDArray[np.float64]) -> K.LinearOperator:
+def operator(s_lower: NDArray[np.float64],
+             m_lower: NDArray[np.float64]) -> kernels.LinearOperator:
     factor = scipy.linalg.cholesky_banded(s_lower, lower=True)
-    return K.linear_operator(factor, m_lower, np.zeros(13))
+    return kernels.linear_operator(factor, m_lower, np.zeros(13))
 
 
 def rel_err(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
@@ -75,7 +77,7 @@ def rel_err(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
 
 
 @pytest.fixture(scope="module")
-def catenary_system():  # type: ignore[no-untyped-def]
+def catenary_system() -> CatenarySystem:
     """Three EN 50318 spans: a real kd = 5 catenary with droppers."""
     case = case_from_dict({
         "schema_version": 1,
@@ -132,7 +134,7 @@ def test_band_matvec_matches_numpy_and_dense(kd: int, n: int) -> None:
     op = operator(random_spd_band(rng, n, kd), m_lower)
     x = rng.normal(size=n)
     out = np.full(n, np.nan)  # every entry must be written
-    K.band_matvec(op.mass_rows, x, out)
+    kernels.band_matvec(op.mass_rows, x, out)
     m_dense = dense(m_lower)
     scale = np.abs(m_dense).sum(axis=1).max() * np.abs(x).max()
     np.testing.assert_allclose(out, m_dense @ x, rtol=0, atol=RTOL * scale)
@@ -140,14 +142,14 @@ def test_band_matvec_matches_numpy_and_dense(kd: int, n: int) -> None:
         np.testing.assert_allclose(out, band_matvec(m_lower, x), rtol=0, atol=RTOL * scale)
 
 
-def test_band_matvec_catenary_mass(catenary_system) -> None:  # type: ignore[no-untyped-def]
+def test_band_matvec_catenary_mass(catenary_system: CatenarySystem) -> None:
     mass = catenary_system.mass
     assert mass.shape[0] == 6  # kd = 5
-    op = K.linear_operator(scipy.linalg.cholesky_banded(catenary_system.stiffness, lower=True),
-                           mass, np.zeros(13))
+    factor = scipy.linalg.cholesky_banded(catenary_system.stiffness, lower=True)
+    op = kernels.linear_operator(factor, mass, np.zeros(13))
     x = np.random.default_rng(3).normal(size=mass.shape[1])
     out = np.empty_like(x)
-    K.band_matvec(op.mass_rows, x, out)
+    kernels.band_matvec(op.mass_rows, x, out)
     assert rel_err(out, band_matvec(mass, x)) < RTOL
 
 
@@ -163,21 +165,21 @@ def test_cholesky_solve_matches_scipy(kd: int, n: int) -> None:
     expected = scipy.linalg.cho_solve_banded(
         (scipy.linalg.cholesky_banded(s_lower, lower=True), True), b)
     x = b.copy()
-    K.cholesky_solve_inplace(op, x)
+    kernels.cholesky_solve_inplace(op, x)
     assert rel_err(x, expected) < RTOL
     # and it solves the system: residual at round-off
     assert rel_err(dense(s_lower) @ x, b) < RTOL
 
 
-def test_cholesky_solve_catenary_effective_matrix(catenary_system) -> None:  # type: ignore[no-untyped-def]
+def test_cholesky_solve_catenary_effective_matrix(catenary_system: CatenarySystem) -> None:
     """kd = 5 unrolled sweeps on the real S = a0 M + K (Newmark, dt = 0.5 ms)."""
     system = catenary_system
     s_lower = 4.0 / 5e-4**2 * system.mass + system.stiffness
     factor = scipy.linalg.cholesky_banded(s_lower, lower=True)
-    op = K.linear_operator(factor, system.mass, np.zeros(13))
+    op = kernels.linear_operator(factor, system.mass, np.zeros(13))
     b = np.random.default_rng(5).normal(size=system.n_dofs)
     x = b.copy()
-    K.cholesky_solve_inplace(op, x)
+    kernels.cholesky_solve_inplace(op, x)
     assert rel_err(x, scipy.linalg.cho_solve_banded((factor, True), b)) < RTOL
 
 
@@ -185,21 +187,21 @@ def test_cholesky_solve_catenary_effective_matrix(catenary_system) -> None:  # t
 
 
 def wire_operator(length: float, n_el: int, p: float, q: float) -> tuple[
-        K.LinearOperator, NDArray[np.float64]]:
+        kernels.LinearOperator, NDArray[np.float64]]:
     node_x = np.linspace(0.0, length, n_el + 1)
     k_lower, m_lower = wire_band_matrices(node_x, CONTACT_WIRE)
     factor = scipy.linalg.cholesky_banded(p * m_lower + q * k_lower, lower=True)
-    return K.linear_operator(factor, m_lower, np.zeros(13)), factor
+    return kernels.linear_operator(factor, m_lower, np.zeros(13)), factor
 
 
-def check_truncated(op: K.LinearOperator, factor: NDArray[np.float64], first: int,
+def check_truncated(op: kernels.LinearOperator, factor: NDArray[np.float64], first: int,
                     values: NDArray[np.float64]) -> tuple[int, int, float]:
     n = op.inv_diag.size
     source = np.zeros(n)
     last = first + values.size - 1
     source[first:last + 1] = values
     out = np.zeros(n)
-    lo, hi = K.truncated_solve(op, source, first, last, 1e-17, out)
+    lo, hi = kernels.truncated_solve(op, source, first, last, 1e-17, out)
     full = scipy.linalg.cho_solve_banded((factor, True), source)
     assert 0 <= lo <= first <= last < hi <= n
     assert np.all(out[:lo] == 0.0) and np.all(out[hi:] == 0.0)
@@ -240,7 +242,7 @@ def test_truncated_solve_random_band_is_exact(kd: int, n: int) -> None:
     rng = np.random.default_rng(13 * n + kd)
     s_lower = random_spd_band(rng, n, kd)
     factor = scipy.linalg.cholesky_banded(s_lower, lower=True)
-    op = K.linear_operator(factor, random_mass_band(rng, n, kd), np.zeros(13))
+    op = kernels.linear_operator(factor, random_mass_band(rng, n, kd), np.zeros(13))
     for first in (0, n // 2, n - 1):
         _, _, err = check_truncated(op, factor, first, np.array([1.0]))
         assert err < 1e-13
@@ -249,17 +251,17 @@ def test_truncated_solve_random_band_is_exact(kd: int, n: int) -> None:
 # ---- dropper_columns -----------------------------------------------------------------------
 
 
-def test_dropper_columns_match_full_solves(catenary_system) -> None:  # type: ignore[no-untyped-def]
+def test_dropper_columns_match_full_solves(catenary_system: CatenarySystem) -> None:
     system = catenary_system
     s_lower = 4.0 / 5e-4**2 * system.mass + system.stiffness
     factor = scipy.linalg.cholesky_banded(s_lower, lower=True)
-    op = K.linear_operator(factor, system.mass, np.zeros(13))
+    op = kernels.linear_operator(factor, system.mass, np.zeros(13))
     drop = system.droppers
     # the real droppers, plus one with a fixed messenger end, one with a fixed contact end and
     # one with both ends fixed (empty column)
     mw = np.concatenate([drop.messenger_dof, [-1, drop.messenger_dof[0], -1]]).astype(np.int64)
     cw = np.concatenate([drop.contact_dof, [drop.contact_dof[1], -1, -1]]).astype(np.int64)
-    starts, ptr, values = K.dropper_columns(op, mw, cw, 1e-17)
+    starts, ptr, values = kernels.dropper_columns(op, mw, cw, 1e-17)
     n = system.n_dofs
     assert ptr[0] == 0 and np.all(np.diff(ptr) >= 0) and ptr[-1] == values.size
     assert ptr[-1] - ptr[-2] == 0  # both ends fixed: no column

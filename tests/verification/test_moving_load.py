@@ -8,7 +8,7 @@ taut string pinned at both ends, and its displacement under the load is compared
     w(x, t) = sum_n 2P / (rho A L) / (omega_n² - Omega_n²)
               [sin(Omega_n t) - (Omega_n / omega_n) sin(omega_n t)] sin(n pi x / L)
 
-(Fryba, *Vibration of Solids and Structures under Moving Loads*, 1999, ch. 1 and 15;
+(Fryba, *Vibration of Solids and Structures under Moving Loads*, 1999, ch. 1;
 :func:`pantocat.verification.analytic.moving_force_on_string`), evaluated at x = v t.
 
 Measured (L = 30 m, T = 20 kN, rho A = 1.35 kg/m, v = 60 m/s = 0.49 c, P = 100 N, peak uplift
@@ -74,8 +74,10 @@ def string_case_data(element_length: float, time_step: float) -> dict[str, Any]:
     }
 
 
-def uplift_error(case: Case) -> tuple[NDArray[np.float64], NDArray[np.float64],
-                                      NDArray[np.float64]]:
+Signals = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+
+
+def uplift_error(case: Case) -> Signals:
     """(time, simulated uplift under the load, series solution) over the whole run."""
     result = simulate(case, moving_force=FORCE)
     system, _ = build_system(case)
@@ -89,7 +91,7 @@ def uplift_error(case: Case) -> tuple[NDArray[np.float64], NDArray[np.float64],
 
 
 @pytest.fixture(scope="module")
-def runs() -> dict[float, tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]]:
+def runs() -> dict[float, Signals]:
     """Three meshes, element length and time step halved together (0.1 s in all)."""
     out = {}
     for h in (0.5, 0.25, 0.125):
@@ -109,21 +111,22 @@ def test_case_is_a_taut_string() -> None:
     assert configuration.dropper_stiffness[0] == 1e-2
 
 
-def test_uplift_matches_series(runs) -> None:  # type: ignore[no-untyped-def]
+def test_uplift_matches_series(runs: dict[float, Signals]) -> None:
     t, uplift, exact = runs[0.25]
     peak = exact.max()
     assert peak == pytest.approx(0.0663, rel=1e-2)
     # Fryba's series at x = v t: every recorded sample within 1.5 % of the peak (measured 0.71 %)
     assert np.max(np.abs(uplift - exact)) < 0.015 * peak
-    # and at a few chosen times, 1 % of the peak
+    # and at chosen times away from the reflected-front kink, 0.5 % of the peak (measured
+    # 0.11-0.14 %)
     for time in (0.05, 0.1, 0.2, 0.25, 0.3, 0.4, 0.45):
         i = int(np.argmin(np.abs(t - time)))
-        assert abs(uplift[i] - exact[i]) < 0.01 * peak, time
+        assert abs(uplift[i] - exact[i]) < 0.005 * peak, time
     # zero at the start (the force enters at the pinned end)
     assert abs(uplift[0]) < 1e-12
 
 
-def test_uplift_converges_with_mesh_and_time_step(runs) -> None:  # type: ignore[no-untyped-def]
+def test_uplift_converges_with_mesh_and_time_step(runs: dict[float, Signals]) -> None:
     sizes = sorted(runs, reverse=True)
     max_err = []
     rms_err = []

@@ -2,9 +2,10 @@
 
 Reference: :func:`pantocat.verification.analytic.tensioned_beam_point_load_deflection`, the
 closed-form solution of ``EI w'''' - T w'' = P delta(x - a)`` with ``w = w'' = 0`` at both ends
-(Fryba 1999, ch. 15). The formula itself is first checked (limits, boundary conditions, the
-differential equation, the shear jump, reciprocity), then the finite-element solution of
-``K w = f`` from :func:`pantocat.fem.assembly.wire_band_matrices` is compared at the nodes.
+(Timoshenko & Gere 1961, ch. 1, beam-column in tension). The formula itself is first checked
+(limits, boundary conditions, the differential equation, the shear jump, reciprocity), then
+the finite-element solution of ``K w = f`` from :func:`pantocat.fem.assembly.wire_band_matrices`
+is compared at the nodes.
 
 Measured nodal errors (max |w_FE - w| / max |w|), EN 50318 contact wire (T = 20 kN,
 EI = 195 N·m², L = 60 m): 2.5e-4, 3.0e-5, 2.4e-6, 1.6e-7, 1.0e-8 for h = 0.4 .. 0.025 m
@@ -85,8 +86,8 @@ def test_formula_string_limit() -> None:
 
 def test_formula_beam_limit() -> None:
     # T -> 0 (lambda L = 1.4e-3): the simply supported beam, x <= a:
-    # w = P b x (L² - b² - x²) / (6 EI L), b = L - a (Roark, Formulas for Stress and Strain,
-    # table 8.1 case 1e)
+    # w = P b x (L² - b² - x²) / (6 EI L), b = L - a (Roark, Formulas for Stress and Strain:
+    # simply supported beam, intermediate point load)
     x = np.linspace(0.0, LENGTH, 601)
     a, b = 21.3, LENGTH - 21.3
     tension = 1e-7
@@ -125,9 +126,9 @@ def test_formula_continuity_and_shear_jump() -> None:
     assert abs(d1_right - d1_left) < 1e-6 * abs(d1_left) + 1e-12
     # w''' is smooth on each side: use the exact hyperbolic branch derivative in closed form
     b = LENGTH - a
-    w3_left = -FORCE / TENSION * lam**2 * np.sinh(lam * b) * np.cosh(lam * a) / np.sinh(lam * LENGTH)
-    w3_right = FORCE / TENSION * lam**2 * np.sinh(lam * a) * np.cosh(lam * b) / np.sinh(
-        lam * LENGTH)
+    sinh_l = np.sinh(lam * LENGTH)
+    w3_left = -FORCE / TENSION * lam**2 * np.sinh(lam * b) * np.cosh(lam * a) / sinh_l
+    w3_right = FORCE / TENSION * lam**2 * np.sinh(lam * a) * np.cosh(lam * b) / sinh_l
     assert EI * (w3_right - w3_left) == pytest.approx(FORCE, rel=1e-12)
 
 

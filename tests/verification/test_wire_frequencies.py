@@ -3,9 +3,9 @@
 The generalized eigenvalues of (K, M) from :func:`pantocat.fem.assembly.wire_band_matrices`
 (cubic Hermite elements, consistent mass) are compared with
 
-* the taut string, ``f_n = n / (2 L) sqrt(T / rho A)`` (Blevins 1979, table 8-1), and
+* the taut string, ``f_n = n / (2 L) sqrt(T / rho A)`` (Blevins 1979, taut string), and
 * the simply supported tensioned beam, ``omega_n² = (EI k⁴ + T k²) / rho A``, ``k = n pi / L``
-  (Blevins 1979; Fryba 1999, ch. 15),
+  (Blevins 1979, beams with axial load),
 
 and the order of convergence in the element length h is measured. For cubic elements with
 consistent mass the eigenvalue error of a 2m-th order operator is O(h^(2(p + 1 - m))) with p = 3

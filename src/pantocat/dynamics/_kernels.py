@@ -124,7 +124,7 @@ class Workspace(NamedTuple):
     """Scratch arrays reused by every step."""
 
     rhs: NDArray[np.float64]
-    u_next: NDArray[np.float64]
+    u_next: NDArray[np.float64]  # (n,) y / q of the Newmark predictor (see run_steps)
     source: NDArray[np.float64]  # (n,) zeros, holds a unit load while a column is computed
     node_cols: NDArray[np.float64]  # (2, 2, n) S⁻¹ e for (slot, w/theta) of two cached nodes
     node_win: NDArray[np.int64]  # (2, 2, 2) windows [lo, hi) of node_cols
@@ -332,7 +332,7 @@ def dropper_columns(op: LinearOperator, mw_dof: NDArray[np.int64], cw_dof: NDArr
 # --------------------------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _hermite(xi: float, length: float, out: NDArray[np.float64]) -> None:
     xi2 = xi * xi
     xi3 = xi2 * xi
@@ -352,7 +352,7 @@ def _element_of(node_x: NDArray[np.float64], x: float, guess: int) -> int:
     return e
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _element_dofs(line: ContactLine, e: int, dofs: NDArray[np.int64]) -> None:
     dofs[0] = line.cw_dof[e, 0]
     dofs[1] = line.cw_dof[e, 1]
@@ -391,21 +391,27 @@ def _node_slot(op: LinearOperator, line: ContactLine, work: Workspace, node: int
     return slot
 
 
-@njit(cache=True)
-def _col_at(work: Workspace, slot: int, c: int, dof: int) -> float:
-    if dof < work.node_win[slot, c, 0] or dof >= work.node_win[slot, c, 1]:
+# The lookups below take plain arrays, not the NamedTuples: passing a tuple of arrays to a
+# function costs reference counting on every array, which made these hot lookups 6x slower.
+
+
+@njit(cache=True, inline="always")
+def _col_at(node_cols: NDArray[np.float64], node_win: NDArray[np.int64], slot: int, c: int,
+            dof: int) -> float:
+    if dof < node_win[slot, c, 0] or dof >= node_win[slot, c, 1]:
         return 0.0
-    return work.node_cols[slot, c, dof]
+    return node_cols[slot, c, dof]
 
 
-@njit(cache=True)
-def _dropper_at(drop: DropperOps, e: int, dof: int) -> float:
+@njit(cache=True, inline="always")
+def _dropper_at(col_start: NDArray[np.int64], col_ptr: NDArray[np.int64],
+                col_val: NDArray[np.float64], e: int, dof: int) -> float:
     if dof < 0:
         return 0.0
-    i = dof - drop.col_start[e]
-    if i < 0 or i >= drop.col_ptr[e + 1] - drop.col_ptr[e]:
+    i = dof - col_start[e]
+    if i < 0 or i >= col_ptr[e + 1] - col_ptr[e]:
         return 0.0
-    return drop.col_val[drop.col_ptr[e] + i]
+    return col_val[col_ptr[e] + i]
 
 
 # --------------------------------------------------------------------------------------------
@@ -483,17 +489,26 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
     z = np.empty(n)
     h_p = panto.s_inv[0, 0]
     fc = state.scalars[S_FC]
+    node_cols, node_win = work.node_cols, work.node_win
+    col_start, col_ptr, col_val = drop.col_start, drop.col_ptr, drop.col_val
+    mw_dofs, cw_dofs = drop.mw_dof, drop.cw_dof
+    t_free, g_wc = work.t_free, work.g_wc
+    cached_element = -1
+
+    # z and y / q of the first step; later steps get them from the fused update loop below
+    for i in range(n):
+        ui, vi, ai = u[i], v[i], a[i]
+        yi = y_u * ui + y_v * vi + y_a * ai
+        z[i] = x_u * ui + x_v * vi + x_a * ai - p_over_q * yi
+        u_next[i] = yi * inv_q
 
     for k in range(k_begin + 1, k_end + 1):
         t = k * dt
         x = x0 + speed * t
 
-        # ---- linear predictor: y / q + S⁻¹ (M z - alpha F[n]) --------------------------------
-        for i in range(n):
-            ui, vi, ai = u[i], v[i], a[i]
-            yi = y_u * ui + y_v * vi + y_a * ai
-            z[i] = x_u * ui + x_v * vi + x_a * ai - p_over_q * yi
-            u_next[i] = yi * inv_q
+        # ---- linear predictor: u_free = y / q + S⁻¹ (M z - alpha F[n]) -----------------------
+        # u_next holds y / q and rhs the S⁻¹ (...) part; u_free = u_next + rhs is never stored:
+        # the few entries the contact and droppers need are summed where they are read.
         band_matvec(op.mass_rows, z, rhs)
         if alpha != 0.0:
             e_prev = state.flags[F_ELEMENT]
@@ -509,8 +524,6 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                     if drop.cw_dof[d] >= 0:
                         rhs[drop.cw_dof[d]] += alpha * c
         cholesky_solve_inplace(op, rhs)
-        for i in range(n):
-            u_next[i] += rhs[i]
 
         # ---- pantograph predictor --------------------------------------------------------------
         for i in range(n_p):
@@ -536,16 +549,18 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
         _element_dofs(line, e, dofs)
         z0 = (shape[0] * line.cw_static[e, 0] + shape[1] * line.cw_static[e, 1]
               + shape[2] * line.cw_static[e + 1, 0] + shape[3] * line.cw_static[e + 1, 1])
-        slot_left = _node_slot(op, line, work, e, e + 1, counters)
-        slot_right = _node_slot(op, line, work, e + 1, e, counters)
-        slot_of[0] = slot_left
-        slot_of[1] = slot_left
-        slot_of[2] = slot_right
-        slot_of[3] = slot_right
+        if e != cached_element:  # influence columns of the element's two nodes
+            slot_left = _node_slot(op, line, work, e, e + 1, counters)
+            slot_right = _node_slot(op, line, work, e + 1, e, counters)
+            slot_of[0] = slot_left
+            slot_of[1] = slot_left
+            slot_of[2] = slot_right
+            slot_of[3] = slot_right
+            cached_element = e
         cw_free = 0.0
         for j in range(4):
             if dofs[j] >= 0:
-                cw_free += shape[j] * u_next[dofs[j]]
+                cw_free += shape[j] * (u_next[dofs[j]] + rhs[dofs[j]])
         gap_free = ref_height + work.up_free[0] - z0 - cw_free
         # N · S⁻¹ N: compliance of the catenary at the contact point
         compliance = 0.0
@@ -553,18 +568,26 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
             if dofs[j] < 0:
                 continue
             for m in range(4):
-                compliance += shape[j] * shape[m] * _col_at(work, slot_of[m], comp_of[m], dofs[j])
+                compliance += shape[j] * shape[m] * _col_at(node_cols, node_win, slot_of[m], comp_of[m], dofs[j])
         # free dropper tensions and their coupling to the contact column
         if slack_modelled:
+            # droppers outside every contact column's window have no coupling with the contact
+            win_lo = n
+            win_hi = 0
+            for m in range(4):
+                win_lo = min(win_lo, node_win[slot_of[m], comp_of[m], 0])
+                win_hi = max(win_hi, node_win[slot_of[m], comp_of[m], 1])
             for d in range(n_d):
-                um = u_next[drop.mw_dof[d]] if drop.mw_dof[d] >= 0 else 0.0
-                uc = u_next[drop.cw_dof[d]] if drop.cw_dof[d] >= 0 else 0.0
-                work.t_free[d] = drop.preload[d] + drop.stiffness[d] * (um - uc)
+                mw, cw = mw_dofs[d], cw_dofs[d]
+                um = u_next[mw] + rhs[mw] if mw >= 0 else 0.0
+                uc = u_next[cw] + rhs[cw] if cw >= 0 else 0.0
+                t_free[d] = drop.preload[d] + drop.stiffness[d] * (um - uc)
                 g = 0.0
-                for m in range(4):
-                    g += shape[m] * (_col_at(work, slot_of[m], comp_of[m], drop.mw_dof[d])
-                                     - _col_at(work, slot_of[m], comp_of[m], drop.cw_dof[d]))
-                work.g_wc[d] = g
+                if max(mw, cw) >= win_lo and min(mw if mw >= 0 else n, cw if cw >= 0 else n) < win_hi:
+                    for m in range(4):
+                        g += shape[m] * (_col_at(node_cols, node_win, slot_of[m], comp_of[m], mw)
+                                         - _col_at(node_cols, node_win, slot_of[m], comp_of[m], cw))
+                g_wc[d] = g
 
         # ---- active-set iteration on the small system (seed 002 eq 22) ---------------------------
         contact = state.flags[F_CONTACT] == 1 or moving_load
@@ -596,7 +619,7 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                     ed = work.active[r]
                     nw = 0.0
                     for j in range(4):
-                        nw += shape[j] * _dropper_at(drop, ed, dofs[j])
+                        nw += shape[j] * _dropper_at(col_start, col_ptr, col_val, ed, dofs[j])
                     sa[0, r + 1] = kc * beta1 * nw
             else:
                 sa[0, 0] = 1.0
@@ -607,8 +630,8 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                 sa[r + 1, 0] = -scale * work.g_wc[d]
                 for c in range(n_act):
                     ed = work.active[c]
-                    gw = (_dropper_at(drop, ed, drop.mw_dof[d])
-                          - _dropper_at(drop, ed, drop.cw_dof[d]))
+                    gw = (_dropper_at(col_start, col_ptr, col_val, ed, drop.mw_dof[d])
+                          - _dropper_at(col_start, col_ptr, col_val, ed, drop.cw_dof[d]))
                     sa[r + 1, c + 1] = -scale * gw
                 sa[r + 1, r + 1] += 1.0
                 sb[r + 1] = (1.0 - ratio) * work.t_free[d]
@@ -627,7 +650,7 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                         ed = work.active[r]
                         nw = 0.0
                         for j in range(4):
-                            nw += shape[j] * _dropper_at(drop, ed, dofs[j])
+                            nw += shape[j] * _dropper_at(col_start, col_ptr, col_val, ed, dofs[j])
                         gap -= beta1 * sb[r + 1] * nw
                     if gap > 0.0:
                         contact = True
@@ -637,8 +660,8 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                     tension = work.t_free[d] + drop.stiffness[d] * beta1 * fc * work.g_wc[d]
                     for r in range(n_act):
                         ed = work.active[r]
-                        gw = (_dropper_at(drop, ed, drop.mw_dof[d])
-                              - _dropper_at(drop, ed, drop.cw_dof[d]))
+                        gw = (_dropper_at(col_start, col_ptr, col_val, ed, drop.mw_dof[d])
+                              - _dropper_at(col_start, col_ptr, col_val, ed, drop.cw_dof[d]))
                         if gw != 0.0:
                             tension += drop.stiffness[d] * beta1 * sb[r + 1] * gw
                     now_slack = 1 if tension < 0.0 else 0
@@ -670,7 +693,7 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                 col = work.node_cols[s, c]
                 w = beta1 * fc * shape[m]
                 for i in range(lo, hi):
-                    u_next[i] += w * col[i]
+                    rhs[i] += w * col[i]
         for d in range(n_d):
             state.slack_force[d] = 0.0
         for r in range(n_act):
@@ -680,12 +703,18 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
             start = drop.col_start[d]
             ptr0 = drop.col_ptr[d]
             for i in range(drop.col_ptr[d + 1] - ptr0):
-                u_next[start + i] += beta1 * c_d * drop.col_val[ptr0 + i]
+                rhs[start + i] += beta1 * c_d * drop.col_val[ptr0 + i]
+        # fused: Newmark update of u, v, a and the predictor terms (z, y / q) of the next step
         for i in range(n):
-            a_new = a0 * (u_next[i] - u[i]) - a2 * v[i] - a3 * a[i]
-            v[i] += dt * ((1.0 - gamma) * a[i] + gamma * a_new)
+            u_new = u_next[i] + rhs[i]
+            a_new = a0 * (u_new - u[i]) - a2 * v[i] - a3 * a[i]
+            v_new = v[i] + dt * ((1.0 - gamma) * a[i] + gamma * a_new)
+            u[i] = u_new
+            v[i] = v_new
             a[i] = a_new
-            u[i] = u_next[i]
+            yi = y_u * u_new + y_v * v_new + y_a * a_new
+            z[i] = x_u * u_new + x_v * v_new + x_a * a_new - p_over_q * yi
+            u_next[i] = yi * inv_q
         for i in range(n_p):
             up_new = work.up_free[i] - beta1 * fc * panto.s_inv[i, 0]
             ap_new = a0 * (up_new - state.up[i]) - a2 * state.vp[i] - a3 * state.ap[i]

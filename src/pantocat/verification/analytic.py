@@ -16,10 +16,13 @@ x = 0 and x = L), for the verification cases of the finite-element model:
 References
 ----------
 * L. Fryba, *Vibration of Solids and Structures under Moving Loads*, 3rd ed., Thomas Telford,
-  1999: ch. 1 (simply supported beam under a moving force) and ch. 15 (strings and tensioned
-  beams).
-* R. D. Blevins, *Formulas for Natural Frequency and Mode Shape*, Krieger, 1979: table 8-1
-  (taut string) and the beam-with-axial-load entries (tensioned beam, pinned ends).
+  1999: ch. 1, the simply supported beam under a moving constant force (modal solution; the
+  string differs only in its natural frequencies).
+* R. D. Blevins, *Formulas for Natural Frequency and Mode Shape*, Krieger, 1979: the taut
+  string and the pinned beam with axial load.
+* S. P. Timoshenko, J. M. Gere, *Theory of Elastic Stability*, 2nd ed., McGraw-Hill, 1961,
+  ch. 1: beam-columns under a lateral point load (for tension the trigonometric functions of
+  the compressed case become hyperbolic).
 """
 
 from __future__ import annotations
@@ -52,7 +55,7 @@ def taut_string_frequencies(
 ) -> NDArray[np.float64]:
     """Natural frequencies [Hz] of a taut string pinned at both ends.
 
-    ``f_n = n / (2 L) * sqrt(T / rho A)``, n = 1 .. n_modes (Blevins 1979, table 8-1).
+    ``f_n = n / (2 L) * sqrt(T / rho A)``, n = 1 .. n_modes (Blevins 1979, taut string).
 
     Parameters
     ----------
@@ -82,8 +85,8 @@ def tensioned_beam_frequencies(
     """Natural frequencies [Hz] of a tensioned Euler–Bernoulli beam, simply supported.
 
     The modes of the pinned–pinned beam are ``sin(k_n x)`` with ``k_n = n pi / L``; substituted
-    in ``rho A w_tt + EI w_xxxx - T w_xx = 0`` they give (Blevins 1979, beams with axial load;
-    Fryba 1999, ch. 15)::
+    in ``rho A w_tt + EI w_xxxx - T w_xx = 0`` they give (Blevins 1979, beams with axial
+    load)::
 
         omega_n² = (EI k_n⁴ + T k_n²) / (rho A),    f_n = omega_n / (2 pi).
 
@@ -145,7 +148,7 @@ def tensioned_beam_point_load_deflection(
 
     and the mirror image (x -> L - x, a -> L - a) for a <= x <= L. Each branch solves the
     homogeneous equation; w, w', w'' are continuous at a and the shear jumps by
-    ``EI [w''']_a = P`` (Fryba 1999, ch. 15; the static limit of the tensioned beam). For EI -> 0
+    ``EI [w''']_a = P`` (Timoshenko & Gere 1961, ch. 1, beam-column in tension). For EI -> 0
     it tends to the taut-string tent ``P x (L - a) / (T L)`` (x <= a); EI = 0 returns that tent.
     The hyperbolic terms are evaluated in an exponential form that cannot overflow for large
     ``lambda L``. For very small ``lambda L`` (nearly a plain beam) the bracket loses about
@@ -203,7 +206,8 @@ def moving_force_on_string(
     The string (tension T, mass per length rho A, length L, pinned at both ends) is at rest at
     t = 0 when a constant upward force P enters at x = 0 and moves at speed v < c,
     ``c = sqrt(T / rho A)``. Modal superposition of ``rho A w_tt - T w_xx = P delta(x - v t)``
-    with ``w = sum_n q_n(t) sin(n pi x / L)`` gives (Fryba 1999, ch. 1 and 15)::
+    with ``w = sum_n q_n(t) sin(n pi x / L)`` gives (Fryba 1999, ch. 1, with the string's
+    natural frequencies)::
 
         w(x, t) = sum_n  2 P / (rho A L) / (omega_n² - Omega_n²)
                          [sin(Omega_n t) - (Omega_n / omega_n) sin(omega_n t)] sin(n pi x / L),
