@@ -17,11 +17,7 @@ Measured (L = 30 m, T = 20 kN, rho A = 1.35 kg/m, v = 60 m/s = 0.49 c, P = 100 N
 halved three times. The largest error sits at t = 2L / (c + v) = 0.33 s, where the wave front
 reflected at x = L crosses the load (a kink of the exact solution).
 
-Workaround for a bug: form finding fails for a span without droppers (see
-:func:`test_span_without_droppers`), so the span carries one dropper at mid-span that is
-practically absent: 10 mN/m spring, linear, with the pre-sag set 1 µm short of the contact wire's
-own gravity sag so that its static force is 2.7 mN (the coupling to the messenger changes the
-uplift by ~ k L / (4 T) = 4e-6 relative).
+The span has no droppers, so the messenger wire is present but uncoupled.
 """
 
 from __future__ import annotations
@@ -48,23 +44,22 @@ N_MODES = 4000  # series truncation error 7e-5 of the peak (checked against 3200
 
 
 def string_case_data(element_length: float, time_step: float) -> dict[str, Any]:
-    gravity_sag = MASS * GRAVITY * LENGTH**2 / (8 * TENSION)  # parabola of the string's weight
     return {
         "schema_version": 1,
         "title": "taut string under a moving force",
         "catenary": {
-            "spans": [{"length": LENGTH, "dropper_positions": [LENGTH / 2]}],
+            "spans": [{"length": LENGTH, "dropper_positions": []}],
             "contact_wire": {"tension": TENSION, "mass_per_length": MASS,
                              "bending_stiffness": 0.0},
             "messenger_wire": {"tension": 16000.0, "mass_per_length": 1.07,
                                "bending_stiffness": 0.0},
-            "droppers": {"stiffness": 1e-2, "compression_stiffness_ratio": 1.0},
+            "droppers": {"stiffness": 1e5},
             "steady_arm": {"stiffness": 0.0},
             "messenger_support": {"stiffness": 5e4},
             "damping": {"alpha": 0.0, "beta": 0.0},
             "contact_wire_height": 5.3,
             "system_height": 1.2,
-            "pre_sag": gravity_sag - 1e-6,
+            "pre_sag": 0.0,
         },
         "pantograph": {"base": "en50318-2002-pantograph"},
         "run": {"speed_kmh": SPEED * 3.6, "start_position": 0.0, "end_position": LENGTH,
@@ -105,10 +100,8 @@ def test_case_is_a_taut_string() -> None:
     assert case.run.speed < case.catenary.contact_wire.wave_speed
     system, configuration = build_system(case)
     assert system.damping_alpha == 0.0 and system.damping_beta == 0.0
-    # the stand-in dropper is negligible: tiny static force and stiffness
-    assert configuration.dropper_force.size == 1
-    assert 0.0 < configuration.dropper_force[0] < 1e-2
-    assert configuration.dropper_stiffness[0] == 1e-2
+    assert configuration.dropper_force.size == 0  # no droppers: the contact wire is alone
+    assert case.catenary.contact_wire.bending_stiffness == 0.0
 
 
 def test_uplift_matches_series(runs: dict[float, Signals]) -> None:
@@ -167,10 +160,10 @@ def test_series_boundary_and_initial_conditions() -> None:
                                FORCE, 10)
 
 
-@pytest.mark.xfail(raises=ValueError, strict=True,
-                   reason="form_find: np.max of an empty array for a span without droppers")
-def test_span_without_droppers() -> None:
-    data = string_case_data(0.25, 1e-3)
-    data["catenary"]["spans"] = [{"length": LENGTH, "dropper_positions": []}]
-    data["catenary"]["pre_sag"] = 0.0
-    build_system(case_from_dict(data))
+def test_span_without_droppers_is_a_plain_string() -> None:
+    system, configuration = build_system(case_from_dict(string_case_data(0.25, 1e-3)))
+    assert system.droppers.node.size == 0
+    # with no droppers the contact wire hangs in its own gravity parabola w L² / (8 T) at mid-span
+    mid = system.mesh.n_nodes // 2
+    sag = 5.3 - configuration.contact_wire[mid, 0]
+    assert sag == pytest.approx(MASS * GRAVITY * LENGTH**2 / (8 * TENSION), rel=1e-6)

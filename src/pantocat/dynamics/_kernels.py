@@ -61,12 +61,12 @@ def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.fl
     diag = factor_lower[0]
     forward = np.zeros((n, kd1))
     backward = np.zeros((n, kd1))
-    for k in range(1, kd1):
+    for k in range(1, min(kd1, n)):
         # L[j + k, j] = factor_lower[k, j]
         backward[: n - k, k] = factor_lower[k, : n - k] / diag[: n - k]
         forward[k:, k] = factor_lower[k, : n - k] / diag[k:]
     mass_rows = np.zeros((n, 2 * kd + 1))
-    for k in range(kd1):
+    for k in range(min(kd1, n)):
         mass_rows[: n - k, kd + k] = mass_lower[k, : n - k]  # M[i, i + k]
         mass_rows[k:, kd - k] = mass_lower[k, : n - k]  # M[i, i - k]
     return LinearOperator(forward, backward, 1.0 / diag, mass_rows, coef)

@@ -36,7 +36,7 @@ def band_to_dense(lower: NDArray[np.float64]) -> NDArray[np.float64]:
     """Dense symmetric matrix from lower band storage (tests and small problems only)."""
     kd1, n = lower.shape
     dense = np.zeros((n, n))
-    for k in range(kd1):
+    for k in range(min(kd1, n)):
         idx = np.arange(n - k)
         dense[idx + k, idx] = lower[k, : n - k]
         dense[idx, idx + k] = lower[k, : n - k]
@@ -47,7 +47,7 @@ def band_matvec(lower: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[n
     """y = A x for A in lower band storage (NumPy reference of the compiled kernel)."""
     kd1, n = lower.shape
     y = lower[0] * x
-    for k in range(1, kd1):
+    for k in range(1, min(kd1, n)):
         y[k:] += lower[k, : n - k] * x[: n - k]
         y[: n - k] += lower[k, : n - k] * x[k:]
     return y

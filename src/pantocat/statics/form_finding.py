@@ -146,7 +146,7 @@ def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
             assert droppers.axial_stiffness is not None
             new_length = gap / (1.0 + dropper_force / droppers.axial_stiffness)
             stiffness = droppers.axial_stiffness / np.where(new_length > 0, new_length, np.inf)
-        converged = np.max(np.abs(new_length - length)) < 1e-10
+        converged = bool(np.all(np.abs(new_length - length) < 1e-10))
         length = new_length
         if droppers.mass_per_length == 0.0 or converged:
             break

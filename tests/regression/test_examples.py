@@ -1,0 +1,46 @@
+"""The examples run as written, and the numbers the catalog and docs quote are what they print."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+from pantocat import catalog
+
+pytestmark = pytest.mark.slow
+EXAMPLES = Path(__file__).parents[2] / "examples"
+
+
+def _load(name: str) -> object:
+    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_en50318_validation_example_reproduces_the_catalog_caveat(tmp_path: Path,
+                                                                  monkeypatch: pytest.MonkeyPatch
+                                                                  ) -> None:
+    module = _load("en50318_validation")
+    page = tmp_path / "validation.md"
+    monkeypatch.setattr(sys, "argv", ["en50318_validation.py", "--write", str(page)])
+    rows = module.main()
+    by_variant = {(name, speed): (values, fails) for name, speed, values, fails in rows}
+    # the catalog model passes every range at both speeds
+    assert by_variant[(module.CATALOG, 250)][1] == []
+    assert by_variant[(module.CATALOG, 300)][1] == []
+    # the caveat of the catalog entry quotes the 250 km/h actual maximum of each variant
+    caveat = next(c for c in catalog.get("en50318-2002").caveats if "250 km/h actual maximum" in c)
+    quoted = [float(v) for v in re.findall(r"(\d+) N", caveat)][:4]
+    printed = [by_variant[(name, 250)][0]["max_N"] for name in (
+        "massless clamps and steady arm", "benchmark clamps, massless steady arm", module.CATALOG,
+        "benchmark clamps, 1 kg steady arm")]
+    assert quoted == [round(p) for p in printed]
+    # in every variant, only the 250 km/h actual maximum may fall outside its range
+    assert all(set(fails) <= {"max_N"} for fails in (f for _, f in by_variant.values()))
+    assert "| 250 km/h |" in page.read_text()
