@@ -568,7 +568,8 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
             if dofs[j] < 0:
                 continue
             for m in range(4):
-                compliance += shape[j] * shape[m] * _col_at(node_cols, node_win, slot_of[m], comp_of[m], dofs[j])
+                compliance += shape[j] * shape[m] * _col_at(node_cols, node_win, slot_of[m],
+                                                            comp_of[m], dofs[j])
         # free dropper tensions and their coupling to the contact column
         if slack_modelled:
             # droppers outside every contact column's window have no coupling with the contact
