@@ -17,6 +17,8 @@ from pantocat.signals.statistics import ContactForceStatistics
 
 REFERENCE_CASE = "en50318-2002"
 SPEEDS_KMH = (250, 300)
+RESOLUTION = 0.05
+"""Half of the last digit (0.1) to which results are compared with the table's bounds."""
 
 
 def acceptance_ranges() -> dict[int, dict[str, tuple[float, float]]]:
@@ -38,9 +40,9 @@ class CheckedQuantity:
 
     @property
     def passed(self) -> bool:
-        # values are compared at the resolution the standard states them (0.05 N, 0.05 mm, 0.05 %)
-        return self.lower - 0.05 < self.value < self.upper + 0.05 if self.lower != self.upper \
-            else abs(self.value - self.lower) < 0.05
+        """Inside the range at the resolution the table states it (whole N, mm and %: a value
+        that rounds to the bound to one decimal, e.g. 120.04 N against 120 N, passes)."""
+        return self.lower - RESOLUTION <= self.value <= self.upper + RESOLUTION
 
 
 @dataclass(frozen=True)
@@ -60,9 +62,9 @@ class SpeedValidation:
     def to_dict(self) -> dict[str, object]:
         stats = self.statistics
         out: dict[str, object] = {c.key: getattr(stats, c.key) for c in self.checks}
-        out.update(simulated_s=self.simulated_s, wall_s=self.wall_s, passed=self.passed,
-                   **{"pass": self.passed},
+        out.update(simulated_s=self.simulated_s, wall_s=self.wall_s,
                    ranges={c.key: [c.lower, c.upper] for c in self.checks})
+        out["pass"] = self.passed
         return out
 
 
