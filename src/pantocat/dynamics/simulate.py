@@ -177,12 +177,17 @@ def integrate(prepared: PreparedRun,
               progress: Callable[[int, int], None] | None = None) -> tuple[kernels.Recorder, float]:
     """Run the time loop; return the recorder and the time-stepping wall time [s].
 
+    The wall time excludes the one-off compilation (or cache load) of the compiled loop.
+
     ``progress(done_steps, total_steps)`` is called after every chunk.
     """
     state = _initial_state(prepared)
     work = _workspace(prepared)
     rec = _recorder(prepared)
     kernels.record_sample(rec, prepared.line, prepared.droppers, state, 0)
+    # a zero-step call compiles the loop (or loads it from Numba's cache) outside the timing
+    kernels.run_steps(prepared.operator, prepared.line, prepared.droppers, prepared.pantograph,
+                      state, work, rec, 0, 0)
     start = _time.perf_counter()
     k = 0
     while k < prepared.n_steps:
