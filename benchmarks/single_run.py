@@ -40,6 +40,34 @@ def machine() -> str:
             f"SciPy {scipy.__version__}, Numba {numba.__version__}")
 
 
+def kernel_profile(prepared: object, repeat: int = 2000) -> tuple[float, float]:
+    """Time the two O(n) kernels of a step in isolation [µs]: mass product and triangular sweeps."""
+    import numpy as np
+
+    from pantocat.dynamics import _kernels as kernels
+
+    op = prepared.operator
+    n = op.inv_diag.size
+    rng = np.random.default_rng(0)
+    x, out, b = rng.random(n), np.zeros(n), np.zeros(n)
+    kernels.band_matvec(op.mass_rows, x, out)
+    kernels.cholesky_solve_inplace(op, out)
+    t0 = time.perf_counter()
+    for _ in range(repeat):
+        kernels.band_matvec(op.mass_rows, x, out)
+    matvec = (time.perf_counter() - t0) / repeat
+    t0 = time.perf_counter()
+    for _ in range(repeat):
+        b[:] = x  # fresh input each time: repeated solves of one vector would underflow
+    copy = (time.perf_counter() - t0) / repeat
+    t0 = time.perf_counter()
+    for _ in range(repeat):
+        b[:] = x
+        kernels.cholesky_solve_inplace(op, b)
+    solve = (time.perf_counter() - t0) / repeat - copy
+    return matvec * 1e6, solve * 1e6
+
+
 def main() -> str:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
@@ -74,6 +102,7 @@ def main() -> str:
     contact_force_statistics(result, case.statistics)
     post_s = time.perf_counter() - t0
 
+    matvec_us, solve_us = kernel_profile(prepared)
     simulated = prepared.n_steps * case.run.time_step
     wall = min(walls)
     n_steps = prepared.n_steps
@@ -89,6 +118,8 @@ def main() -> str:
         f"| realtime factor (simulated / wall) | {simulated / wall:.2f} |",
         f"| time per step [µs] | {wall / n_steps * 1e6:.0f} |",
         f"| runs per minute (time stepping only) | {60 / wall:.1f} |",
+        f"| of which: banded mass product per step [µs] | {matvec_us:.0f} |",
+        f"| of which: banded Cholesky solve per step [µs] | {solve_us:.0f} |",
         f"| set-up: mesh, form finding, factorization, columns [s] | {min(prepare_times):.2f} |",
         f"| post-processing: filter and statistics [s] | {post_s:.3f} |",
         f"| first run in this process: set-up + stepping incl. JIT or cache load [s] | "
