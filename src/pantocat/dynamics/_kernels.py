@@ -91,7 +91,9 @@ class DropperOps(NamedTuple):
     col_start: NDArray[np.int64]  # (n_d,) first DOF of the window
     col_ptr: NDArray[np.int64]  # (n_d + 1,) offsets into col_val
     col_val: NDArray[np.float64]
-    params: NDArray[np.float64]  # [compression ratio, 1 if slack modelled else 0]
+    params: NDArray[np.float64]  # [compression ratio, 1 if slack modelled, Rayleigh beta]
+    # A slack dropper carries neither its elastic force nor its share of the stiffness-proportional
+    # Rayleigh damping (ck k_d on the relative velocity): the correction cancels both.
 
 
 class PantographOps(NamedTuple):
@@ -129,7 +131,8 @@ class Workspace(NamedTuple):
     node_cols: NDArray[np.float64]  # (2, 2, n) S⁻¹ e for (slot, w/theta) of two cached nodes
     node_win: NDArray[np.int64]  # (2, 2, 2) windows [lo, hi) of node_cols
     node_of_slot: NDArray[np.int64]  # (2,) node held by each slot, -1 if none
-    t_free: NDArray[np.float64]  # (n_d,)
+    t_free: NDArray[np.float64]  # (n_d,) elastic dropper tension of u_free (slack test)
+    t_corr: NDArray[np.float64]  # (n_d,) elastic + viscous dropper force of u_free (correction)
     g_wc: NDArray[np.float64]  # (n_d,) (e_mw - e_cw) · S⁻¹ N for every dropper
     active: NDArray[np.int64]  # (n_d,) indices of slack droppers in the small system
     small_a: NDArray[np.float64]  # (n_d + 1, n_d + 1)
@@ -492,7 +495,9 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
     node_cols, node_win = work.node_cols, work.node_win
     col_start, col_ptr, col_val = drop.col_start, drop.col_ptr, drop.col_val
     mw_dofs, cw_dofs = drop.mw_dof, drop.cw_dof
-    t_free, g_wc = work.t_free, work.g_wc
+    t_free, t_corr, g_wc = work.t_free, work.t_corr, work.g_wc
+    # dropper force with its viscous part: k (g·u) + ck k (g·v[n+1]), v[n+1] = a1 (u - u[n]) - ...
+    viscous_scale = 1.0 + ck * a1
     cached_element = -1
 
     # z and y / q of the first step; later steps get them from the fused update loop below
@@ -582,7 +587,14 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                 mw, cw = mw_dofs[d], cw_dofs[d]
                 um = u_next[mw] + rhs[mw] if mw >= 0 else 0.0
                 uc = u_next[cw] + rhs[cw] if cw >= 0 else 0.0
-                t_free[d] = drop.preload[d] + drop.stiffness[d] * (um - uc)
+                k_d = drop.stiffness[d]
+                t_free[d] = drop.preload[d] + k_d * (um - uc)
+                history = 0.0  # g · (a1 u[n] + a4 v[n] + a5 a[n]), u, v, a still at step n
+                if mw >= 0:
+                    history += a1 * u[mw] + a4 * v[mw] + a5 * a[mw]
+                if cw >= 0:
+                    history -= a1 * u[cw] + a4 * v[cw] + a5 * a[cw]
+                t_corr[d] = drop.preload[d] + k_d * viscous_scale * (um - uc) - ck * k_d * history
                 g = 0.0
                 if max(mw, cw) >= win_lo and min(mw if mw >= 0 else n, cw if cw >= 0 else n) < win_hi:
                     for m in range(4):
@@ -627,15 +639,15 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
             # rows of slack droppers
             for r in range(n_act):
                 d = work.active[r]
-                scale = (1.0 - ratio) * drop.stiffness[d] * beta1
-                sa[r + 1, 0] = -scale * work.g_wc[d]
+                scale = (1.0 - ratio) * drop.stiffness[d] * viscous_scale * beta1
+                sa[r + 1, 0] = -scale * g_wc[d]
                 for c in range(n_act):
                     ed = work.active[c]
                     gw = (_dropper_at(col_start, col_ptr, col_val, ed, drop.mw_dof[d])
                           - _dropper_at(col_start, col_ptr, col_val, ed, drop.cw_dof[d]))
                     sa[r + 1, c + 1] = -scale * gw
                 sa[r + 1, r + 1] += 1.0
-                sb[r + 1] = (1.0 - ratio) * work.t_free[d]
+                sb[r + 1] = (1.0 - ratio) * t_corr[d]
             _solve_small(sa, sb, m_sys)
             fc = sb[0]
             # check the active set
@@ -658,7 +670,7 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                         changed = True
             if slack_modelled:
                 for d in range(n_d):
-                    tension = work.t_free[d] + drop.stiffness[d] * beta1 * fc * work.g_wc[d]
+                    tension = t_free[d] + drop.stiffness[d] * beta1 * fc * g_wc[d]
                     for r in range(n_act):
                         ed = work.active[r]
                         gw = (_dropper_at(col_start, col_ptr, col_val, ed, drop.mw_dof[d])
@@ -772,8 +784,12 @@ def record_sample(rec: Recorder, line: ContactLine, drop: DropperOps, state: Sta
     for s in range(rec.support_dof.size):
         dof = rec.support_dof[s]
         rec.support_uplift[r, s] = u[dof] if dof >= 0 else 0.0
+    ck = drop.params[2]
+    v = state.v
     for d in range(drop.mw_dof.size):
-        um = u[drop.mw_dof[d]] if drop.mw_dof[d] >= 0 else 0.0
-        uc = u[drop.cw_dof[d]] if drop.cw_dof[d] >= 0 else 0.0
-        tension = drop.preload[d] + drop.stiffness[d] * (um - uc)
-        rec.dropper_force[r, d] = tension if tension >= 0.0 else ratio * tension
+        mw, cw = drop.mw_dof[d], drop.cw_dof[d]
+        stretch = (u[mw] if mw >= 0 else 0.0) - (u[cw] if cw >= 0 else 0.0)
+        rate = (v[mw] if mw >= 0 else 0.0) - (v[cw] if cw >= 0 else 0.0)
+        elastic = drop.preload[d] + drop.stiffness[d] * stretch
+        force = elastic + ck * drop.stiffness[d] * rate
+        rec.dropper_force[r, d] = force if elastic >= 0.0 else ratio * force

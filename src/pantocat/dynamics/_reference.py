@@ -70,6 +70,10 @@ def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.f
         w_c = cho_solve(factor, load)
         gap_free = ref + up_free[0] - static_contact_wire_height(system, x) - load @ u_free
         t_free = drop.preload + drop.stiffness * (g.T @ u_free)
+        # a slack dropper also loses its stiffness-proportional damping ck k_d (g · v[n+1])
+        viscous = 1 + ck * a1
+        t_corr = (drop.preload + drop.stiffness * viscous * (g.T @ u_free)
+                  - ck * drop.stiffness * (g.T @ (a1 * u + a4 * v + a5 * acc)))
         b1 = 1 + alpha
         for _ in range(100):
             act = np.flatnonzero(slack)
@@ -82,10 +86,10 @@ def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.f
                 a[0, 0] = 1 + kc * b1 * (sp_inv[0, 0] + load @ w_c)
                 a[0, 1:] = kc * b1 * (load @ w_drop[:, act])
                 b[0] = kc * gap_free
-            scale = (1 - ratio) * drop.stiffness[act] * b1
+            scale = (1 - ratio) * drop.stiffness[act] * viscous * b1
             a[1:, 0] = -scale * (g[:, act].T @ w_c)
             a[1:, 1:] -= scale[:, None] * (g[:, act].T @ w_drop[:, act])
-            b[1:] = (1 - ratio) * t_free[act]
+            b[1:] = (1 - ratio) * t_corr[act]
             sol = np.linalg.solve(a, b)
             f, c = sol[0], sol[1:]
             changed = False
