@@ -4,8 +4,8 @@ Physical problem: the EN 50318:2002 reference model (a 60 m simple catenary and 
 pantograph at 250 and 300 km/h) must give contact-force statistics inside the standard's
 acceptance ranges. The model definition available to pantocat is a reconstruction from secondary
 sources (``pantocat catalog show en50318-2002``); it gives no dropper, clamp or steady-arm masses.
-This script runs the catalog model and three other choices of those masses at both speeds and
-prints every quantity against its range. Reference: the acceptance ranges in
+This script runs the catalog model and three other choices of those masses, and the catalog model
+with two other 20 Hz filters, at both speeds, and prints every quantity against its range. Reference: the acceptance ranges in
 ``pantocat/standards/data/en50318_2002_ranges.toml``.
 
 Run: ``python examples/en50318_validation.py [--write docs/validation.md]`` (about a minute).
@@ -31,6 +31,11 @@ VARIANTS = {
                                        "catenary.steady_arm.mass": 0.0},
     "benchmark clamps, massless steady arm": {"catenary.steady_arm.mass": 0.0},
     "benchmark clamps, 1 kg steady arm": {"catenary.steady_arm.mass": 1.0},
+    # the filter: the default zero-phase filter is -3 dB at 20 Hz; a forward-backward filter
+    # designed at 20 Hz is -3 dB at 18.3 Hz (cutoff 20 (sqrt 2 - 1)^(1/10)); a causal single pass
+    "catalog, zero-phase filter designed at 20 Hz (-3 dB at 18.3 Hz)": {
+        "statistics.filter_cutoff": 20.0 * (2**0.5 - 1) ** 0.1},
+    "catalog, causal single-pass filter": {"statistics.filter_zero_phase": False},
 }
 LABELS = {"mean_N": "Fm [N]", "std_N": "σ [N]", "stat_max_N": "Fm+3σ [N]",
           "stat_min_N": "Fm−3σ [N]", "max_N": "max [N]", "min_N": "min [N]",
@@ -84,8 +89,9 @@ def main() -> list[tuple[str, int, dict[str, float], list[str]]]:
             "The reference model is the catalog entry `en50318-2002`, a reconstruction from "
             "secondary sources (`pantocat catalog show en50318-2002` lists what is assumed). "
             "Statistics over 660–780 m (spans 12–13 of 20, seven spans after the start), "
-            "5th-order Butterworth low-pass at 20 Hz applied forward and backward, dt 0.5 ms, "
-            "elements 0.25 m. Values outside their range are in bold.\n\n"
+            "5th-order Butterworth low-pass applied forward and backward with its -3 dB point at "
+            "20 Hz (unless the row says otherwise), dt 0.5 ms, elements 0.25 m. Values outside "
+            "their range are in bold.\n\n"
             + table + "\n", encoding="utf-8")
     return rows
 

@@ -169,6 +169,7 @@ def statistics_summary(result: Any, stats: Any, case: Any) -> dict[str, Any]:
         "filter": {
             "type": "butterworth-lowpass", "cutoff_hz": settings.filter_cutoff,
             "order": settings.filter_order, "zero_phase": settings.filter_zero_phase,
+            "note": "-3 dB at cutoff_hz; zero phase = forward-backward with a compensated design",
         },
         "solver": {"n_dofs": int(attrs["n_dofs"]), "half_bandwidth": int(attrs["half_bandwidth"]),
                    "integrator": case.run.integrator, "time_step_s": case.run.time_step,

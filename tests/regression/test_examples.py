@@ -41,6 +41,11 @@ def test_en50318_validation_example_reproduces_the_catalog_caveat(tmp_path: Path
         "massless clamps and steady arm", "benchmark clamps, massless steady arm", module.CATALOG,
         "benchmark clamps, 1 kg steady arm")]
     assert quoted == [round(p) for p in printed]
+    quoted_filters = [float(v) for v in re.findall(r"(\d+\.\d) N", caveat)]
+    printed_filters = [round(by_variant[(name, 250)][0]["max_N"], 1) for name in (
+        "catalog, zero-phase filter designed at 20 Hz (-3 dB at 18.3 Hz)",
+        "catalog, causal single-pass filter")]
+    assert quoted_filters == printed_filters
     # in every variant, only the 250 km/h actual maximum may fall outside its range
     assert all(set(fails) <= {"max_N"} for fails in (f for _, f in by_variant.values()))
     assert "| 250 km/h |" in page.read_text()

@@ -1,11 +1,16 @@
 """Low-pass filtering of contact-force signals (EN 50317).
 
 The standard statistics use a Butterworth low-pass at 20 Hz. pantocat's default is a 5th-order
-Butterworth (the filter of seed 001 §4.3.2) applied forward and backward (:func:`scipy.signal.
-sosfiltfilt`): zero phase, so that force peaks stay where they happen along the line and the
-statistics do not depend on the filter's delay; the magnitude response is the square of the
-single-pass one (-6 dB at the cut-off, 10th-order roll-off). A causal single pass
-(``zero_phase=False``) is available for comparison with measurement systems that filter online.
+Butterworth (the filter of seed 001 §4.3.2) applied forward and backward
+(:func:`scipy.signal.sosfiltfilt`): zero phase, so that force peaks stay where they happen along
+the line and the statistics do not depend on a filter delay.
+
+Filtering twice squares the magnitude response, which would move the -3 dB point below the
+stated cut-off (to 18.3 Hz for a 5th-order filter designed at 20 Hz). The zero-phase filter is
+therefore designed at ``cutoff / (sqrt(2) - 1) ** (1 / (2 order))`` so that the applied
+forward-backward response is -3 dB at the stated cut-off, as a single-pass Butterworth is; the
+roll-off beyond it is twice as steep. A causal single pass (``zero_phase=False``) is available for
+comparison with measurement systems that filter online.
 """
 
 from __future__ import annotations
@@ -16,25 +21,35 @@ from numpy.typing import ArrayLike, NDArray
 
 
 def butterworth_sos(cutoff: float, fs: float, order: int) -> NDArray[np.float64]:
-    """Second-order sections of a Butterworth low-pass; cutoff and fs in Hz."""
+    """Second-order sections of a single-pass Butterworth low-pass; cutoff and fs in Hz."""
     if not 0 < cutoff < fs / 2:
         raise ValueError(f"cutoff {cutoff} Hz must be in (0, fs/2 = {fs / 2} Hz)")
     return scipy.signal.butter(order, cutoff, btype="low", fs=fs, output="sos")
 
 
+def zero_phase_design_cutoff(cutoff: float, order: int) -> float:
+    """Design cut-off [Hz] whose forward-backward Butterworth response is -3 dB at ``cutoff``.
+
+    The forward-backward magnitude is |H|² = 1 / (1 + (f / f_d)^(2 order)); setting it to
+    1 / sqrt(2) at f = cutoff gives f_d = cutoff / (sqrt(2) - 1)^(1 / (2 order)).
+    """
+    return float(cutoff / (np.sqrt(2.0) - 1.0) ** (1.0 / (2 * order)))
+
+
 def lowpass(signal: ArrayLike, fs: float, cutoff: float = 20.0, order: int = 5,
             zero_phase: bool = True, axis: int = -1) -> NDArray[np.float64]:
-    """Butterworth low-pass of ``signal`` sampled at ``fs`` [Hz] with cut-off ``cutoff`` [Hz].
+    """Butterworth low-pass of ``signal`` sampled at ``fs`` [Hz], -3 dB at ``cutoff`` [Hz].
 
     Parameters
     ----------
     zero_phase
-        Filter forward and backward (no delay; squared magnitude response) if true, else a single
-        causal pass.
+        Filter forward and backward (no delay), designed so that the applied response is -3 dB at
+        ``cutoff``; else a single causal pass.
     axis
         Axis of ``signal`` along which time runs.
     """
-    sos = butterworth_sos(cutoff, fs, order)
+    design = zero_phase_design_cutoff(cutoff, order) if zero_phase else cutoff
+    sos = butterworth_sos(design, fs, order)
     data = np.asarray(signal, dtype=float)
     if zero_phase:
         return scipy.signal.sosfiltfilt(sos, data, axis=axis)

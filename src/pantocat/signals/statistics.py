@@ -1,7 +1,8 @@
 """Standard contact-force statistics over an evaluated section (EN 50317 / EN 50318).
 
-The contact force is low-pass filtered over the whole run (so the filter's start-up lies outside
-the section), then the samples whose contact point lies in the evaluated section give:
+The contact force is low-pass filtered over the whole run (:func:`pantocat.signals.filters.lowpass`;
+the section must lie away from the ends of the record, where the filter starts up, and after the
+run-in of the dynamics), then the samples whose contact point lies in the evaluated section give:
 
 - mean ``Fm``, standard deviation ``sigma`` (population, ddof = 0);
 - statistical maximum and minimum ``Fm +- 3 sigma``;
