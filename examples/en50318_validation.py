@@ -5,8 +5,8 @@ pantograph at 250 and 300 km/h) must give contact-force statistics inside the st
 acceptance ranges. The model definition available to pantocat is a reconstruction from secondary
 sources (``pantocat catalog show en50318-2002``); it gives no dropper, clamp or steady-arm masses.
 This script runs the catalog model and three other choices of those masses, and the catalog model
-with two other 20 Hz filters, at both speeds, and prints every quantity against its range. Reference: the acceptance ranges in
-``pantocat/standards/data/en50318_2002_ranges.toml``.
+with two other 20 Hz filters, at both speeds, and prints every quantity against its range.
+Reference: the acceptance ranges in ``pantocat/standards/data/en50318_2002_ranges.toml``.
 
 Run: ``python examples/en50318_validation.py [--write docs/validation.md]`` (about a minute).
 """

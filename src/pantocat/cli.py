@@ -12,10 +12,16 @@ import sys
 from collections.abc import Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pantocat import __version__
 from pantocat.errors import CaseError, CaseErrors, PantocatError, ResultFileError
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from pantocat.model.case import Case
+    from pantocat.signals.statistics import ContactForceStatistics
 
 DEFAULT_CASE = "en50318-2002"
 
@@ -69,7 +75,11 @@ def _parser() -> argparse.ArgumentParser:
     validate.set_defaults(handler=_cmd_validate)
 
     cat = sub.add_parser("catalog", help="list or show built-in catenaries, pantographs, cases")
-    cat.set_defaults(handler=lambda _args: (cat.print_help(), 2)[1])
+    def catalog_help(_: argparse.Namespace) -> int:
+        cat.print_help()
+        return 2
+
+    cat.set_defaults(handler=catalog_help)
     cat_sub = cat.add_subparsers(title="catalog commands")
     cat_list = cat_sub.add_parser("list", help="list the entries")
     cat_list.add_argument("--json", action="store_true", help="print JSON")
@@ -154,7 +164,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def statistics_summary(result: Any, stats: Any, case: Any) -> dict[str, Any]:
+def statistics_summary(result: xr.Dataset, stats: ContactForceStatistics,
+                       case: Case) -> dict[str, Any]:
     """The content of statistics.json."""
     attrs = result.attrs
     counters = {k.removeprefix("counter_"): int(v) for k, v in attrs.items()
@@ -196,7 +207,9 @@ def _print_statistics(summary: dict[str, Any]) -> None:
           f"{summary['section_to_m']:g} m at {summary['speed_kmh']:g} km/h "
           f"(Butterworth {summary['filter']['order']}, {summary['filter']['cutoff_hz']:g} Hz)")
     for key, label, unit in _ROWS:
-        print(f"  {label:<36} {summary[key]:9.2f} {unit}")
+        value = summary[key]
+        text = f"{value:9.2f}" if value is not None else f"{'n/a':>9}"
+        print(f"  {label:<36} {text} {unit}")
     print(f"  {'sigma / Fm < 0.3':<36} {'yes' if summary['criterion_sigma_over_mean_lt_0_3'] else 'NO':>9}"
           f" ({summary['sigma_over_mean']:.3f})")
     print(f"  {'Fm - 3 sigma > 0':<36} {'yes' if summary['criterion_stat_min_gt_0'] else 'NO':>9}")

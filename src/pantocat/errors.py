@@ -42,6 +42,10 @@ class CaseErrors(PantocatError, ValueError):
         super().__init__("; ".join(str(e) for e in errors))
 
 
+class SimulationError(PantocatError):
+    """A simulation that cannot go on (diverging solution, non-converging static state)."""
+
+
 class ResultFileError(PantocatError):
     """A result file that is missing, truncated or not written by pantocat."""
 

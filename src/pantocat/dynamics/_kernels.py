@@ -15,8 +15,9 @@ The non-linear forces F (penalty contact, seed 002 eq 14; dropper slackening, eq
 solved exactly inside each step by the bilinear split of seed 002 eq 21-22: u[n+1] = u_free +
 (1 + alpha) sum_i f_i S⁻¹ b_i, with an active-set iteration on the small system for f_i. The
 influence columns S⁻¹ b_i are computed once (droppers) or when the contact point enters a new
-element (contact-wire nodes) by banded sweeps truncated where the column has decayed below
-``tol`` of its peak, which is exact to round-off because S is dominated by the mass term.
+element (contact-wire nodes) by banded sweeps cut where the column has fallen below ``tol``
+(1e-17) of its peak: beyond the source each entry follows from the previous kd ones, so the cut is
+at round-off level; S being dominated by its mass term only keeps the windows short.
 """
 
 from __future__ import annotations
@@ -78,7 +79,9 @@ class ContactLine(NamedTuple):
     node_x: NDArray[np.float64]  # (n_nodes,) [m]
     cw_dof: NDArray[np.int64]  # (n_nodes, 2) free DOF of (w, theta), -1 if fixed
     cw_static: NDArray[np.float64]  # (n_nodes, 2) static height [m] and slope
-    params: NDArray[np.float64]  # [reference height, speed, x0, contact stiffness, force, tol]
+    # [reference height, speed, x0, contact stiffness, moving force, column tolerance,
+    #  1 if a prescribed force moves along the wire instead of the pantograph else 0]
+    params: NDArray[np.float64]
 
 
 class DropperOps(NamedTuple):
@@ -475,9 +478,9 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
     n = state.u.size
     n_p = state.up.size
     n_d = drop.mw_dof.size
-    ref_height, speed, x0, kc, prescribed, _tol = (line.params[0], line.params[1], line.params[2],
-                                                   line.params[3], line.params[4], line.params[5])
-    moving_load = prescribed >= 0.0
+    ref_height, speed, x0, kc, prescribed = (line.params[0], line.params[1], line.params[2],
+                                             line.params[3], line.params[4])
+    moving_load = line.params[6] > 0.5
     ratio = drop.params[0]
     slack_modelled = drop.params[1] > 0.5
     counters = rec.counters
@@ -728,7 +731,7 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
             yi = y_u * u_new + y_v * v_new + y_a * a_new
             z[i] = x_u * u_new + x_v * v_new + x_a * a_new - p_over_q * yi
             u_next[i] = yi * inv_q
-        for i in range(n_p):
+        for i in range(n_p if not moving_load else 0):  # no pantograph under a moving force
             up_new = work.up_free[i] - beta1 * fc * panto.s_inv[i, 0]
             ap_new = a0 * (up_new - state.up[i]) - a2 * state.vp[i] - a3 * state.ap[i]
             state.vp[i] += dt * ((1.0 - gamma) * state.ap[i] + gamma * ap_new)

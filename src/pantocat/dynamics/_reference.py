@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from pantocat.dynamics.simulate import PreparedRun
 from pantocat.fem.banded import band_matvec, cho_solve, cholesky
-from pantocat.statics.equilibrium import _take, contact_load_vector, static_contact_wire_height
+from pantocat.statics.equilibrium import contact_load_vector, static_contact_wire_height, take
 
 
 def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.float64]]:
@@ -118,6 +118,6 @@ def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.f
         n_prev = load
         out_fc.append(fc)
         out_head.append(up[0])
-        out_u.append(_take(u, drop.contact_dof).copy())
+        out_u.append(take(u, drop.contact_dof).copy())
     return {"contact_force": np.array(out_fc), "head": np.array(out_head),
             "contact_wire_at_droppers": np.array(out_u)}

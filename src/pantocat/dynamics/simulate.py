@@ -14,17 +14,17 @@ from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
-from numpy.typing import NDArray
 
 from pantocat import __version__
 from pantocat.dynamics import _kernels as kernels
 from pantocat.dynamics.integrators import IntegratorCoefficients
 from pantocat.dynamics.pantograph import pantograph_external_force, pantograph_matrices
+from pantocat.errors import SimulationError
 from pantocat.fem.assembly import CatenarySystem, assemble_catenary
 from pantocat.fem.banded import cholesky
 from pantocat.fem.mesh import build_mesh
 from pantocat.model.case import Case, check_case
-from pantocat.statics.equilibrium import StaticSolver, StaticState
+from pantocat.statics.equilibrium import StaticSolver, StaticState, contact_wire_element
 from pantocat.statics.form_finding import StaticConfiguration, form_find
 
 COLUMN_TOLERANCE = 1e-17
@@ -68,8 +68,9 @@ def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
     Parameters
     ----------
     moving_force
-        If given, a constant upward force [N] moves along the contact wire instead of the
-        pantograph (the moving-load verification problem); the pantograph is then ignored.
+        If given, a constant vertical force [N] (positive upwards) moves along the contact wire
+        instead of the pantograph (the moving-load verification problem); the pantograph is then
+        not integrated and its recorded signals stay zero.
     """
     check_case(case)
     run = case.run
@@ -91,7 +92,8 @@ def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
         cw_static=np.ascontiguousarray(system.contact_wire_static),
         params=np.array([
             system.reference_height, run.speed, run.start_position, run.contact_stiffness,
-            -1.0 if moving_force is None else float(moving_force), COLUMN_TOLERANCE,
+            0.0 if moving_force is None else float(moving_force), COLUMN_TOLERANCE,
+            0.0 if moving_force is None else 1.0,
         ]),
     )
     drop = system.droppers
@@ -107,7 +109,8 @@ def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
     force_p = pantograph_external_force(case.pantograph, run.speed)
     s_p = coefficients.a0 * mass_p + (1 + coefficients.alpha) * (
         coefficients.a1 * damping_p + stiffness_p)
-    pantograph = kernels.PantographOps(mass_p, damping_p, stiffness_p, np.linalg.inv(s_p), force_p)
+    s_p_inv = np.asarray(np.linalg.inv(s_p), dtype=np.float64)
+    pantograph = kernels.PantographOps(mass_p, damping_p, stiffness_p, s_p_inv, force_p)
 
     solver = StaticSolver(system)
     if moving_force is None:
@@ -133,17 +136,8 @@ def _initial_state(prepared: PreparedRun) -> kernels.State:
         slack_force=initial.slack_force.copy(), slack=initial.slack.astype(np.int8),
         scalars=np.array([initial.contact_force, 0.0]),
         flags=np.array([1 if initial.contact_force > 0 else 0, element], dtype=np.int64),
-        prev_shape=_shape_at(prepared, prepared.case.run.start_position),
+        prev_shape=contact_wire_element(prepared.system, prepared.case.run.start_position)[1],
     )
-
-
-def _shape_at(prepared: PreparedRun, x: float) -> NDArray[np.float64]:
-    from pantocat.fem.elements.beam_tensioned import hermite_shape_functions
-
-    mesh = prepared.system.mesh
-    e = mesh.element_at(x)
-    length = mesh.node_x[e + 1] - mesh.node_x[e]
-    return hermite_shape_functions((x - mesh.node_x[e]) / length, length)
 
 
 def _workspace(prepared: PreparedRun) -> kernels.Workspace:
@@ -196,6 +190,10 @@ def integrate(prepared: PreparedRun,
         kernels.run_steps(prepared.operator, prepared.line, prepared.droppers, prepared.pantograph,
                     state, work, rec, k, k_next)
         k = k_next
+        if not (np.isfinite(state.scalars[0]) and np.isfinite(state.u).all()):
+            raise SimulationError(
+                f"the solution diverged before t = {k * prepared.coefficients.dt:.3f} s "
+                "(non-finite displacements): check the integrator parameters and the time step")
         if progress is not None:
             progress(k, prepared.n_steps)
     wall = _time.perf_counter() - start

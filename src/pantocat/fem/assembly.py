@@ -166,9 +166,12 @@ def catenary_dof_map(n_nodes: int) -> NDArray[np.int64]:
 
 def full_catenary_triplets(
     catenary: Catenary, mesh: LineMesh, dropper_stiffness: NDArray[np.float64],
-    dropper_length: NDArray[np.float64],
+    dropper_length: NDArray[np.float64], taut: NDArray[np.bool_] | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
-    """Triplets of K and M over all 4 * n_nodes DOFs (fixed ones included), numbered 4 node + comp."""
+    """Triplets of K and M over all 4 * n_nodes DOFs (fixed ones included), numbered 4 node + comp.
+
+    ``taut`` (default all) selects the droppers whose spring enters K (slack ones keep their mass).
+    """
     n = mesh.n_nodes
     node = np.arange(n)
     parts = [
@@ -190,7 +193,7 @@ def full_catenary_triplets(
     dropper = catenary.droppers
     cw = 4 * mesh.dropper_nodes + CW_W
     mw = 4 * mesh.dropper_nodes + MW_W
-    k = dropper_stiffness
+    k = dropper_stiffness if taut is None else np.where(taut, dropper_stiffness, 0.0)
     zero = np.zeros_like(k)
     add(np.concatenate([mw, cw, mw, cw]), np.concatenate([mw, cw, cw, mw]),
         np.concatenate([k, k, -k, -k]), np.concatenate([zero, zero, zero, zero]))

@@ -18,7 +18,7 @@ import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
 import xarray as xr
 
@@ -26,7 +26,7 @@ from pantocat.errors import CaseError, ResultFileError
 
 RESULT_FILE = "result.nc"
 STATISTICS_FILE = "statistics.json"
-NETCDF_ENGINE = "h5netcdf"
+NETCDF_ENGINE: Final = "h5netcdf"
 
 
 @contextlib.contextmanager
@@ -61,8 +61,9 @@ def atomic_directory(target: Path, overwrite: bool = False) -> Iterator[Path]:
 
 def write_dataset(dataset: xr.Dataset, path: Path) -> None:
     """Write signals to NetCDF with compression of the large variables."""
-    encoding = {name: {"zlib": True, "complevel": 4} for name in dataset.data_vars
-                if dataset[name].ndim == 2}
+    encoding: dict[Any, dict[str, Any]] = {
+        name: {"zlib": True, "complevel": 4} for name in dataset.data_vars
+        if dataset[name].ndim == 2}
     dataset.to_netcdf(path, engine=NETCDF_ENGINE, encoding=encoding)
 
 
@@ -86,4 +87,5 @@ def read_dataset(path: Path) -> xr.Dataset:
 
 
 def write_json(data: dict[str, Any], path: Path) -> None:
-    path.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+    """Write strict JSON (no NaN or Infinity tokens)."""
+    path.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")

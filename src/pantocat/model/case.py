@@ -17,6 +17,8 @@ from pantocat.model.catenary import Catenary
 from pantocat.model.pantograph import Pantograph
 
 SCHEMA_VERSION = 1
+MAX_RECORD_BYTES = 4e9
+"""Largest memory the recorded signals of one run may take [bytes]."""
 
 
 class RunSettings(FrozenModel):
@@ -53,7 +55,8 @@ class RunSettings(FrozenModel):
     )
     output_interval: float | None = quantity(
         None, unit="s", description="Sampling interval of the recorded signals (default: the "
-        "time step; must be a whole multiple of it).", gt=0,
+        "time step; must be a whole multiple of it). Signals are sampled, not averaged: the "
+        "statistics of a coarser record differ slightly from those of the full one.", gt=0,
     )
 
     @property
@@ -70,9 +73,9 @@ class RunSettings(FrozenModel):
 
     @property
     def n_steps(self) -> int:
-        """Number of time steps from start to end position."""
+        """Number of whole time steps from the start position without passing the end position."""
         duration = (self.end_position - self.start_position) / self.speed
-        return max(1, math.ceil(duration / self.time_step - 1e-9))
+        return max(1, math.floor(duration / self.time_step + 1e-9))
 
 
 class StatisticsSettings(FrozenModel):
@@ -177,6 +180,32 @@ def check_case(case: Case) -> None:
         if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
             errors.append(CaseError("run.output_interval", run.output_interval,
                                     f"must be a whole multiple of time_step ({run.time_step:g} s)"))
+    if run.integrator == "newmark" and run.newmark_beta < run.newmark_gamma / 2:
+        errors.append(CaseError(
+            "run.newmark_beta", run.newmark_beta,
+            f"must be >= newmark_gamma / 2 = {run.newmark_gamma / 2:g} for unconditional stability "
+            "(the mesh's highest modes are far beyond any usable time step)"))
+    n_samples = run.n_steps // run.record_every + 1
+    min_samples = 10 * stats.filter_order
+    if n_samples < min_samples:
+        errors.append(CaseError(
+            "run.end_position", run.end_position,
+            f"gives {n_samples} recorded samples; the {stats.filter_order}th-order filter needs at "
+            f"least {min_samples}: run over a longer distance"))
+    sample_length = run.speed * run.time_step * run.record_every
+    if hi - lo < 10 * sample_length:
+        errors.append(CaseError(
+            "statistics.section", list(stats.section),
+            f"must be at least 10 samples long ({10 * sample_length:.3g} m at this speed and "
+            "sampling)"))
+    n_droppers = sum(len(s.dropper_positions) * s.repeat for s in cat.spans)
+    n_supports = sum(s.repeat for s in cat.spans) + 1
+    record_bytes = n_samples * (12 * n_droppers + 8 * n_supports + 16 * len(panto.masses) + 40)
+    if record_bytes > MAX_RECORD_BYTES:
+        errors.append(CaseError(
+            "run.output_interval", run.output_interval,
+            f"the recorded signals would need {record_bytes / 1e9:.1f} GB (limit "
+            f"{MAX_RECORD_BYTES / 1e9:g} GB): record less often or shorten the run"))
     # The pantograph's fastest mode, with the contact spring on the head, needs >= 10 steps.
     f_max = pantograph_max_frequency(panto, run.contact_stiffness)
     if run.time_step > 1.0 / (10.0 * f_max):

@@ -8,7 +8,7 @@ run-in of the dynamics), then the samples whose contact point lies in the evalua
 - statistical maximum and minimum ``Fm +- 3 sigma``;
 - actual maximum and minimum of the filtered force;
 - maximum uplift of the contact wire at the steady arms inside the section over the whole run
-  (unfiltered);
+  (unfiltered; NaN, written as null, when no support lies in the section);
 - percentage of contact loss: share of the section's raw (unfiltered) samples with zero force.
 
 Quality criteria (marked unconfirmed in the reference notes, seed 000 §4.1 and §5):
@@ -17,6 +17,7 @@ Quality criteria (marked unconfirmed in the reference notes, seed 000 §4.1 and 
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -45,8 +46,10 @@ class ContactForceStatistics:
     section_to_m: float
     n_samples: int
 
-    def to_dict(self) -> dict[str, float | int | bool]:
-        return asdict(self)
+    def to_dict(self) -> dict[str, float | int | bool | None]:
+        """Plain values for JSON; a statistic that is undefined (NaN) becomes None (null)."""
+        return {k: (None if isinstance(v, float) and math.isnan(v) else v)
+                for k, v in asdict(self).items()}
 
 
 def contact_force_statistics(result: xr.Dataset,

@@ -21,7 +21,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from pantocat.errors import CaseError
+from pantocat.errors import CaseError, SimulationError
 from pantocat.fem.assembly import CatenarySystem
 from pantocat.fem.banded import cho_solve, cholesky
 from pantocat.fem.elements.beam_tensioned import hermite_shape_functions
@@ -58,23 +58,33 @@ class StaticState:
         """Dropper tensions [N] (compression scaled by the stiffness ratio)."""
         drop = system.droppers
         linear = drop.preload + drop.stiffness * (
-            _take(self.displacement, drop.messenger_dof) - _take(self.displacement,
+            take(self.displacement, drop.messenger_dof) - take(self.displacement,
                                                                  drop.contact_dof))
         return np.where(linear >= 0, linear, drop.compression_ratio * linear)
 
 
-def _take(vector: NDArray[np.float64], dofs: NDArray[np.int64]) -> NDArray[np.float64]:
+def take(vector: NDArray[np.float64], dofs: NDArray[np.int64]) -> NDArray[np.float64]:
+    """vector[dofs] with 0 where a DOF is fixed (-1)."""
     return np.where(dofs >= 0, vector[np.maximum(dofs, 0)], 0.0)
 
 
-def contact_load_vector(system: CatenarySystem, x: float) -> NDArray[np.float64]:
-    """Consistent nodal load N(x) of a unit upward point force on the contact wire at x [m]."""
+def contact_wire_element(system: CatenarySystem, x: float
+                         ) -> tuple[list[int], NDArray[np.float64], NDArray[np.float64]]:
+    """The contact-wire element at x [m]: its 4 free DOFs (-1 if fixed), the Hermite shape
+    functions at x and the element's static nodal values (height [m], slope)."""
     mesh = system.mesh
     e = mesh.element_at(x)
     length = mesh.node_x[e + 1] - mesh.node_x[e]
     shape = hermite_shape_functions((x - mesh.node_x[e]) / length, length)
-    dofs = [system.dof_of[e, CW_W], system.dof_of[e, CW_THETA], system.dof_of[e + 1, CW_W],
-            system.dof_of[e + 1, CW_THETA]]
+    dofs = [int(system.dof_of[e, CW_W]), int(system.dof_of[e, CW_THETA]),
+            int(system.dof_of[e + 1, CW_W]), int(system.dof_of[e + 1, CW_THETA])]
+    static = system.contact_wire_static[e:e + 2].ravel()
+    return dofs, shape, static
+
+
+def contact_load_vector(system: CatenarySystem, x: float) -> NDArray[np.float64]:
+    """Consistent nodal load N(x) of a unit upward point force on the contact wire at x [m]."""
+    dofs, shape, _ = contact_wire_element(system, x)
     load = np.zeros(system.n_dofs)
     for dof, value in zip(dofs, shape, strict=True):
         if dof >= 0:
@@ -84,13 +94,8 @@ def contact_load_vector(system: CatenarySystem, x: float) -> NDArray[np.float64]
 
 def static_contact_wire_height(system: CatenarySystem, x: float) -> float:
     """Form-found contact-wire height [m] at x (Hermite interpolation of nodal height and slope)."""
-    mesh = system.mesh
-    e = mesh.element_at(x)
-    length = mesh.node_x[e + 1] - mesh.node_x[e]
-    shape = hermite_shape_functions((x - mesh.node_x[e]) / length, length)
-    values = np.array([system.contact_wire_static[e, 0], system.contact_wire_static[e, 1],
-                       system.contact_wire_static[e + 1, 0], system.contact_wire_static[e + 1, 1]])
-    return float(shape @ values)
+    _, shape, static = contact_wire_element(system, x)
+    return float(shape @ static)
 
 
 class StaticSolver:
@@ -134,7 +139,7 @@ class StaticSolver:
         compliance = float(load @ contact_column)
         columns = self.dropper_columns if slack_modelled else np.zeros((system.n_dofs, 0))
         # couplings of every dropper with the point load and with each other (all small)
-        g_point = _take(contact_column, drop.messenger_dof) - _take(contact_column,
+        g_point = take(contact_column, drop.messenger_dof) - take(contact_column,
                                                                     drop.contact_dof)
         n_p = 0 if pantograph is None else pantograph[0].shape[0]
         gap0 = 0.0
@@ -173,14 +178,16 @@ class StaticSolver:
             f = float(solution[f_row])
             c = solution[f_row + 1:]
             u = f * contact_column + columns[:, active] @ c
-            tension = drop.preload + drop.stiffness * (_take(u, drop.messenger_dof)
-                                                       - _take(u, drop.contact_dof))
+            tension = drop.preload + drop.stiffness * (take(u, drop.messenger_dof)
+                                                       - take(u, drop.contact_dof))
             new_slack = (tension < 0.0) & slack_modelled
             if np.array_equal(new_slack, slack):
                 break
             slack = new_slack
         else:
-            raise RuntimeError("static active-set iteration did not converge")
+            raise SimulationError(
+                f"the static equilibrium at x = {x:g} m did not converge: the set of slack "
+                f"droppers still changed after {_MAX_ITERATIONS} iterations")
         if pantograph is not None and f <= 0.0:
             raise CaseError("pantograph.static_force", None,
                             "the pantograph does not reach the contact wire in static equilibrium")

@@ -29,8 +29,13 @@ import scipy.sparse.linalg
 from numpy.typing import NDArray
 
 from pantocat.errors import CaseError, CaseErrors
-from pantocat.fem.assembly import GRAVITY, wire_gravity_load, wire_stiffness_sparse
-from pantocat.fem.mesh import LineMesh
+from pantocat.fem.assembly import (
+    GRAVITY,
+    full_catenary_triplets,
+    wire_gravity_load,
+    wire_stiffness_sparse,
+)
+from pantocat.fem.mesh import CW_W, MW_W, LineMesh
 from pantocat.model.catenary import Catenary
 
 _DROPPER_WEIGHT_ITERATIONS = 20
@@ -200,18 +205,9 @@ def static_shape(catenary: Catenary, mesh: LineMesh,
     absolute heights, with tension-only droppers. It must reproduce the target contact-wire
     heights (seed 000 §3.1 asks for 0.1 mm).
     """
-    from pantocat.fem.assembly import full_catenary_triplets
-    from pantocat.fem.mesh import CW_W, MW_W
-
     n = mesh.n_nodes
     droppers = catenary.droppers
-    rows, cols, k_vals, _ = full_catenary_triplets(
-        catenary, mesh, configuration.dropper_stiffness, configuration.dropper_length)
-    is_dropper = np.zeros(rows.size, dtype=bool)
-    n_wire = 2 * 16 * (n - 1)
     n_d = mesh.dropper_nodes.size
-    is_dropper[n_wire:n_wire + 4 * n_d] = True
-    dropper_of_entry = np.tile(np.arange(n_d), 4)
 
     load = np.zeros(4 * n)
     gw_cw = wire_gravity_load(mesh.node_x, catenary.contact_wire.mass_per_length)
@@ -236,9 +232,9 @@ def static_shape(catenary: Catenary, mesh: LineMesh,
     fixed_values = np.array([design_cw, design_cw, design_mw, design_mw])
     taut = np.ones(n_d, dtype=bool)
     for _ in range(_DROPPER_WEIGHT_ITERATIONS):
-        keep = ~is_dropper.copy()
-        keep[n_wire:n_wire + 4 * n_d] = taut[dropper_of_entry]
-        k = scipy.sparse.csr_matrix((k_vals[keep], (rows[keep], cols[keep])), shape=(4 * n, 4 * n))
+        rows, cols, k_vals, _ = full_catenary_triplets(
+            catenary, mesh, configuration.dropper_stiffness, configuration.dropper_length, taut)
+        k = scipy.sparse.csr_matrix((k_vals, (rows, cols)), shape=(4 * n, 4 * n))
         rhs = load.copy()
         rhs[mw] += np.where(taut, spring_term, 0.0)
         rhs[cw] -= np.where(taut, spring_term, 0.0)

@@ -116,7 +116,7 @@ def tensioned_beam_frequencies(
     return omega / (2.0 * np.pi)
 
 
-def _one_minus_exp(u: NDArray[np.float64]) -> NDArray[np.float64]:
+def _one_minus_exp(u: NDArray[np.float64] | float) -> NDArray[np.float64]:
     """1 - exp(-u) without cancellation for small u >= 0."""
     return -np.expm1(-u)
 
