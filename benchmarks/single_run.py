@@ -118,8 +118,8 @@ def main() -> str:
         f"| realtime factor (simulated / wall) | {simulated / wall:.2f} |",
         f"| time per step [µs] | {wall / n_steps * 1e6:.0f} |",
         f"| runs per minute (time stepping only) | {60 / wall:.1f} |",
-        f"| of which: banded mass product per step [µs] | {matvec_us:.0f} |",
-        f"| of which: banded Cholesky solve per step [µs] | {solve_us:.0f} |",
+        f"| banded mass product, timed alone [µs] | {matvec_us:.0f} |",
+        f"| banded Cholesky solve (two sweeps), timed alone [µs] | {solve_us:.0f} |",
         f"| set-up: mesh, form finding, factorization, columns [s] | {min(prepare_times):.2f} |",
         f"| post-processing: filter and statistics [s] | {post_s:.3f} |",
         f"| first run in this process: set-up + stepping incl. JIT or cache load [s] | "
@@ -127,6 +127,11 @@ def main() -> str:
         f"| import of pantocat [s] | {import_s:.2f} |",
         "",
         f"Machine: {machine()}.",
+        "",
+        "The two kernels timed alone take most of a step; the rest is the Newmark update, the "
+        "contact and dropper small system and the recording. This is a shared virtual machine: "
+        "the same script has given step times from about 265 to 370 µs on different runs, so "
+        "compare numbers from one run only.",
     ]
     table = "\n".join(lines)
     print(table)
