@@ -129,9 +129,9 @@ def main() -> str:
         f"Machine: {machine()}.",
         "",
         "The two kernels timed alone take most of a step; the rest is the Newmark update, the "
-        "contact and dropper small system and the recording. This is a shared virtual machine: "
-        "the same script has given step times from about 265 to 370 µs on different runs, so "
-        "compare numbers from one run only.",
+        "contact and dropper small system and the recording (the kernels are timed after the runs, so "
+        "the machine may have changed speed in between). This is a shared virtual machine whose "
+        "speed varies noticeably from one run to the next: compare numbers from one run only.",
     ]
     table = "\n".join(lines)
     print(table)
