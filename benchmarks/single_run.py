@@ -41,7 +41,7 @@ def machine() -> str:
 
 
 def kernel_profile(prepared: object, repeat: int = 2000) -> tuple[float, float]:
-    """Time the two O(n) kernels of a step in isolation [µs]: mass product and triangular sweeps."""
+    """Time the two O(n) kernels of a step alone [µs]: mass product M x and the two sweeps."""
     import numpy as np
 
     from pantocat.dynamics import _kernels as kernels
@@ -50,11 +50,11 @@ def kernel_profile(prepared: object, repeat: int = 2000) -> tuple[float, float]:
     n = op.inv_diag.size
     rng = np.random.default_rng(0)
     x, out, b = rng.random(n), np.zeros(n), np.zeros(n)
-    kernels.band_matvec(op.mass_rows, x, out)
+    kernels.mass_product(op, x, out)
     kernels.cholesky_solve_inplace(op, out)
     t0 = time.perf_counter()
     for _ in range(repeat):
-        kernels.band_matvec(op.mass_rows, x, out)
+        kernels.mass_product(op, x, out)
     matvec = (time.perf_counter() - t0) / repeat
     t0 = time.perf_counter()
     for _ in range(repeat):

@@ -278,3 +278,41 @@ def test_dropper_columns_match_full_solves(catenary_system: CatenarySystem) -> N
         column[starts[d]:starts[d] + ptr[d + 1] - ptr[d]] = values[ptr[d]:ptr[d + 1]]
         assert rel_err(column, full) < 1e-13, d
         assert ptr[d + 1] - ptr[d] < n // 4  # windowed, not the whole line
+
+
+@pytest.mark.parametrize("element_length", [0.25, 0.3])
+def test_mass_product_matches_the_band_product_on_a_catenary(element_length: float) -> None:
+    """The zero-free row storage of M covers the interior and gives M x to round-off."""
+    from pantocat.dynamics.simulate import prepare
+    from pantocat.io.case_file import case_from_dict
+
+    case = case_from_dict({
+        "schema_version": 1, "base": "en50318-2002",
+        "catenary": {"spans": [{"length": 60.0, "repeat": 4, "dropper_positions":
+                                [5.0, 10.5, 17.0, 23.5, 30.0, 36.5, 43.0, 49.5, 55.0]}]},
+        "run": {"start_position": 60.0, "end_position": 180.0, "element_length": element_length},
+        "statistics": {"section": [120.0, 180.0]}})
+    prepared = prepare(case)
+    op = prepared.operator
+    n = op.inv_diag.size
+    lo, hi = op.sparse_rows
+    assert lo < 10 and hi > n - 10  # the whole interior uses the zero-free rows
+    x = np.random.default_rng(3).standard_normal(n)
+    out = np.zeros(n)
+    kernels.mass_product(op, x, out)
+    reference = band_matvec(prepared.system.mass, x)
+    np.testing.assert_allclose(out, reference, rtol=0, atol=1e-13 * np.abs(reference).max())
+
+
+def test_mass_product_falls_back_to_the_band_without_the_pattern() -> None:
+    rng = np.random.default_rng(4)
+    n, kd = 60, 5
+    lower = rng.random((kd + 1, n))  # dense band: no zero pattern to exploit
+    lower[0] += 10.0
+    op = kernels.linear_operator(scipy.linalg.cholesky_banded(lower, lower=True), lower,
+                                 np.zeros(13))
+    assert op.sparse_rows[0] == op.sparse_rows[1]
+    x = rng.random(n)
+    out = np.zeros(n)
+    kernels.mass_product(op, x, out)
+    np.testing.assert_allclose(out, band_matvec(lower, x), rtol=1e-13)

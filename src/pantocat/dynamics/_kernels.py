@@ -51,6 +51,12 @@ class LinearOperator(NamedTuple):
     backward: NDArray[np.float64]  # (n, kd+1), column 0 unused
     inv_diag: NDArray[np.float64]  # (n,) 1 / L[i, i]
     mass_rows: NDArray[np.float64]  # (n, 2 kd + 1) M[i, i + k - kd], zero outside the matrix
+    # The same rows without the band's zeros (M does not couple the two wires): rows in
+    # [sparse_rows[0], sparse_rows[1]) hold their nonzeros at column offsets sparse_offsets[i % 2]
+    # with values sparse_values[i]; see _sparse_rows. Halves the memory traffic of M x.
+    sparse_values: NDArray[np.float64]  # (n, 6)
+    sparse_offsets: NDArray[np.int64]  # (2, 6)
+    sparse_rows: NDArray[np.int64]  # (2,) the run [lo, hi)
     coef: NDArray[np.float64]  # Newmark / HHT / Rayleigh coefficients, see indices above
 
 
@@ -70,7 +76,46 @@ def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.fl
     for k in range(min(kd1, n)):
         mass_rows[: n - k, kd + k] = mass_lower[k, : n - k]  # M[i, i + k]
         mass_rows[k:, kd - k] = mass_lower[k, : n - k]  # M[i, i - k]
-    return LinearOperator(forward, backward, 1.0 / diag, mass_rows, coef)
+    values, offsets, run = _sparse_rows(mass_rows)
+    return LinearOperator(forward, backward, 1.0 / diag, mass_rows, values, offsets, run, coef)
+
+
+def _sparse_rows(mass_rows: NDArray[np.float64]
+                 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+    """Zero-free storage of the rows of M that follow the node-interleaved pattern.
+
+    With DOFs ``[cw_w, cw_theta, mw_w, mw_theta]`` per node (interior free DOFs start at an even
+    index with cw_w), a row couples only to its own wire's two DOFs at the node and its two
+    neighbours: column offsets (-4, -3, 0, 1, 4, 5) for even rows, (-5, -4, -1, 0, 3, 4) for odd
+    rows. The rows around the middle of the line that fit form the run [lo, hi) of whole
+    (even, odd) pairs; other rows use the full band. An empty run (no fit) is valid.
+    """
+    n, width = mass_rows.shape
+    kd = (width - 1) // 2
+    offsets = np.array([[-4, -3, 0, 1, 4, 5], [-5, -4, -1, 0, 3, 4]], dtype=np.int64)
+    values = np.zeros((n, offsets.shape[1]))
+    empty = np.zeros(2, dtype=np.int64)
+    if kd < 5 or n < 4 * width:
+        return values, offsets, empty
+    allowed = np.zeros((2, width), dtype=bool)
+    allowed[0, offsets[0] + kd] = True
+    allowed[1, offsets[1] + kd] = True
+    rows = np.arange(n)
+    fits = ~((mass_rows != 0.0) & ~allowed[rows % 2]).any(axis=1)
+    fits &= (rows >= kd) & (rows < n - kd)
+    lo = hi = n // 2 - (n // 2) % 2
+    while lo > 0 and fits[lo - 1]:
+        lo -= 1
+    while hi < n and fits[hi]:
+        hi += 1
+    lo += lo % 2
+    hi -= (hi - lo) % 2
+    if hi <= lo:
+        return values, offsets, empty
+    for parity in (0, 1):
+        index = np.arange(lo + parity, hi, 2)
+        values[index] = mass_rows[index][:, offsets[parity] + kd]
+    return values, offsets, np.array([lo, hi], dtype=np.int64)
 
 
 class ContactLine(NamedTuple):
@@ -190,6 +235,47 @@ def band_matvec(rows: NDArray[np.float64], x: NDArray[np.float64],
             if 0 <= j < n:
                 acc += rows[i, k] * x[j]
         out[i] = acc
+
+
+@njit(cache=True)
+def _band_rows(rows: NDArray[np.float64], x: NDArray[np.float64], out: NDArray[np.float64],
+               first: int, last: int) -> None:
+    """out[i] = (A x)[i] for rows first <= i < last of A stored by rows (bounds-checked)."""
+    n, width = rows.shape
+    kd = (width - 1) // 2
+    for i in range(first, last):
+        acc = 0.0
+        for k in range(width):
+            j = i + k - kd
+            if 0 <= j < n:
+                acc += rows[i, k] * x[j]
+        out[i] = acc
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def mass_product(op: LinearOperator, x: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+    """out = M x: the zero-free rows in their run (two rows per pass), the full band elsewhere
+    (all of it through :func:`band_matvec` when the run is empty)."""
+    n = x.size
+    lo, hi = op.sparse_rows[0], op.sparse_rows[1]
+    if hi <= lo:
+        band_matvec(op.mass_rows, x, out)
+        return
+    _band_rows(op.mass_rows, x, out, 0, lo)
+    values, offsets = op.sparse_values, op.sparse_offsets
+    e0, e1, e2, e3, e4, e5 = (offsets[0, 0], offsets[0, 1], offsets[0, 2], offsets[0, 3],
+                              offsets[0, 4], offsets[0, 5])
+    o0, o1, o2, o3, o4, o5 = (offsets[1, 0], offsets[1, 1], offsets[1, 2], offsets[1, 3],
+                              offsets[1, 4], offsets[1, 5])
+    for i in range(lo, hi, 2):
+        v = values[i]
+        out[i] = (v[0] * x[i + e0] + v[1] * x[i + e1] + v[2] * x[i + e2] + v[3] * x[i + e3]
+                  + v[4] * x[i + e4] + v[5] * x[i + e5])
+        j = i + 1
+        w = values[j]
+        out[j] = (w[0] * x[j + o0] + w[1] * x[j + o1] + w[2] * x[j + o2] + w[3] * x[j + o3]
+                  + w[4] * x[j + o4] + w[5] * x[j + o5])
+    _band_rows(op.mass_rows, x, out, hi, n)
 
 
 @njit(cache=True)
@@ -517,7 +603,7 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
         # ---- linear predictor: u_free = y / q + S⁻¹ (M z - alpha F[n]) -----------------------
         # u_next holds y / q and rhs the S⁻¹ (...) part; u_free = u_next + rhs is never stored:
         # the few entries the contact and droppers need are summed where they are read.
-        band_matvec(op.mass_rows, z, rhs)
+        mass_product(op, z, rhs)
         if alpha != 0.0:
             e_prev = state.flags[F_ELEMENT]
             _element_dofs(line, e_prev, prev_dofs)
