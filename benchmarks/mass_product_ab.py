@@ -32,7 +32,7 @@ def time_per_step(prepared: object, operator: kernels.LinearOperator) -> float:
     return (time.perf_counter() - start) / STEPS * 1e6
 
 
-def main() -> None:
+def main() -> str:
     prepared = prepare(load_case("en50318-2002"))
     sparse = prepared.operator
     band = sparse._replace(sparse_rows=np.zeros(2, dtype=np.int64))
@@ -40,9 +40,14 @@ def main() -> None:
     for _ in range(15):
         times["zero-free rows"].append(time_per_step(prepared, sparse))
         times["full band"].append(time_per_step(prepared, band))
-    for name, values in times.items():
-        print(f"{name:>15}: best {min(values):.0f}, median {statistics.median(values):.0f} µs "
-              f"per step over {len(values)} interleaved runs of {STEPS} steps")
+    lines = [f"| {name} | {min(values):.0f} | {statistics.median(values):.0f} |"
+             for name, values in times.items()]
+    table = "\n".join([
+        f"Time per step [µs] of the EN 50318 loop, {len(times['full band'])} interleaved runs of "
+        f"{STEPS} steps each:", "", "| mass product M x | best | median |", "| --- | --- | --- |",
+        *lines])
+    print(table)
+    return table
 
 
 if __name__ == "__main__":
