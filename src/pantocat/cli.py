@@ -12,16 +12,10 @@ import sys
 from collections.abc import Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from pantocat import __version__
 from pantocat.errors import CaseError, CaseErrors, PantocatError, ResultFileError
-
-if TYPE_CHECKING:
-    import xarray as xr
-
-    from pantocat.model.case import Case
-    from pantocat.signals.statistics import ContactForceStatistics
 
 DEFAULT_CASE = "en50318-2002"
 
@@ -139,6 +133,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         RESULT_FILE,
         STATISTICS_FILE,
         atomic_directory,
+        statistics_summary,
         write_dataset,
         write_json,
     )
@@ -162,32 +157,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _print_statistics(summary)
         print(f"results written to {output}")
     return 0
-
-
-def statistics_summary(result: xr.Dataset, stats: ContactForceStatistics,
-                       case: Case) -> dict[str, Any]:
-    """The content of statistics.json."""
-    attrs = result.attrs
-    counters = {k.removeprefix("counter_"): int(v) for k, v in attrs.items()
-                if k.startswith("counter_")}
-    simulated, wall = float(attrs["simulated_s"]), float(attrs["wall_s"])
-    settings = case.statistics
-    return {
-        **stats.to_dict(),
-        "simulated_s": simulated,
-        "wall_s": wall,
-        "realtime_factor": simulated / wall if wall > 0 else None,
-        "filter": {
-            "type": "butterworth-lowpass", "cutoff_hz": settings.filter_cutoff,
-            "order": settings.filter_order, "zero_phase": settings.filter_zero_phase,
-            "note": "-3 dB at cutoff_hz; zero phase = forward-backward with a compensated design",
-        },
-        "solver": {"n_dofs": int(attrs["n_dofs"]), "half_bandwidth": int(attrs["half_bandwidth"]),
-                   "integrator": case.run.integrator, "time_step_s": case.run.time_step,
-                   "element_length_m": case.run.element_length, **counters},
-        "speed_kmh": case.run.speed_kmh,
-        "pantocat_version": attrs["pantocat_version"],
-    }
 
 
 _ROWS = [

@@ -23,6 +23,8 @@ from typing import Any, Final
 import xarray as xr
 
 from pantocat.errors import CaseError, ResultFileError
+from pantocat.model.case import Case
+from pantocat.signals.statistics import ContactForceStatistics
 
 RESULT_FILE = "result.nc"
 STATISTICS_FILE = "statistics.json"
@@ -84,6 +86,33 @@ def read_dataset(path: Path) -> xr.Dataset:
     if missing or "pantocat_version" not in dataset.attrs:
         raise ResultFileError(f"{path}: not a pantocat result (missing {missing or 'metadata'})")
     return dataset
+
+
+def statistics_summary(result: xr.Dataset, stats: ContactForceStatistics,
+                       case: Case) -> dict[str, Any]:
+    """The content of statistics.json: the standard statistics, simulated_s, wall_s, the
+    realtime factor, the filter and the solver counters."""
+    attrs = result.attrs
+    counters = {k.removeprefix("counter_"): int(v) for k, v in attrs.items()
+                if k.startswith("counter_")}
+    simulated, wall = float(attrs["simulated_s"]), float(attrs["wall_s"])
+    settings = case.statistics
+    return {
+        **stats.to_dict(),
+        "simulated_s": simulated,
+        "wall_s": wall,
+        "realtime_factor": simulated / wall if wall > 0 else None,
+        "filter": {
+            "type": "butterworth-lowpass", "cutoff_hz": settings.filter_cutoff,
+            "order": settings.filter_order, "zero_phase": settings.filter_zero_phase,
+            "note": "-3 dB at cutoff_hz; zero phase = forward-backward with a compensated design",
+        },
+        "solver": {"n_dofs": int(attrs["n_dofs"]), "half_bandwidth": int(attrs["half_bandwidth"]),
+                   "integrator": case.run.integrator, "time_step_s": case.run.time_step,
+                   "element_length_m": case.run.element_length, **counters},
+        "speed_kmh": case.run.speed_kmh,
+        "pantocat_version": attrs["pantocat_version"],
+    }
 
 
 def write_json(data: dict[str, Any], path: Path) -> None:
