@@ -158,14 +158,15 @@ def check_case(case: Case) -> None:
             "run.speed_kmh", run.speed_kmh,
             f"must be below the wire wave speed {wave_speed * 3.6:.1f} km/h (sqrt(T / rho A))"))
 
-    # The contact point must not skip an element in one step, or the contact position is not
-    # resolved by the mesh.
+    # The contact point must not move more than the nominal element length in one step, or the
+    # contact position is not resolved by the mesh (elements next to close droppers or supports
+    # can be shorter; the time loop still finds the right element then).
     max_dt_mesh = run.element_length / run.speed
     if run.time_step > max_dt_mesh:
         errors.append(CaseError(
             "run.time_step", run.time_step,
             f"must be <= element_length / speed = {max_dt_mesh:.3g} s (the contact point may not "
-            "cross more than one element per step)"))
+            "move more than one element length per step)"))
     # EN 50317 asks for > 200 Hz sampling for a 20 Hz low-pass; keep 10 samples per cut-off period.
     sample_interval = run.time_step * run.record_every
     max_sample = 1.0 / (10.0 * stats.filter_cutoff)
