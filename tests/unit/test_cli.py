@@ -87,7 +87,7 @@ BAD_CASES = [
     pytest.param(HEAD + "[run]\nspeed_kmh = 500.0\n",
                  ["run.speed_kmh = 500.0", "wave speed"], id="08-speed-above-wave-speed"),
     pytest.param(HEAD + "[run]\ntime_step = 0.004\n",
-                 ["run.time_step = 0.004", "element_length / speed", "one element per step"],
+                 ["run.time_step = 0.004", "element_length / speed", "one element length per step"],
                  id="09-time-step-crosses-elements"),
     pytest.param(HEAD + "[run]\ntime_step = 0.006\nelement_length = 1.0\n",
                  ["run.time_step = 0.006", "filter_cutoff", "20 Hz"],
