@@ -16,6 +16,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import numpy as np
+
 from pantocat import simulate
 from pantocat.io.case_file import load_case
 from pantocat.model.case import replace
@@ -23,6 +25,7 @@ from pantocat.signals.statistics import contact_force_statistics
 from pantocat.standards.en50318 import acceptance_ranges, check
 
 CATALOG = "catalog: benchmark clamps, 0.5 kg steady arm"
+SAMPLING_HZ = 2000.0  # the catalog case records every 0.5 ms step
 VARIANTS = {
     CATALOG: {},
     "massless clamps and steady arm": {"catenary.droppers.mass_per_length": 0.0,
@@ -32,9 +35,12 @@ VARIANTS = {
     "benchmark clamps, massless steady arm": {"catenary.steady_arm.mass": 0.0},
     "benchmark clamps, 1 kg steady arm": {"catenary.steady_arm.mass": 1.0},
     # the filter: the default zero-phase filter is -3 dB at 20 Hz; a forward-backward filter
-    # designed at 20 Hz is -3 dB at 18.3 Hz (cutoff 20 (sqrt 2 - 1)^(1/10)); a causal single pass
+    # designed at 20 Hz is -3 dB at 18.3 Hz (the cut-off whose compensated design is 20 Hz at the
+    # 2 kHz sampling of the case); a causal single pass
     "catalog, zero-phase filter designed at 20 Hz (-3 dB at 18.3 Hz)": {
-        "statistics.filter_cutoff": 20.0 * (2**0.5 - 1) ** 0.1},
+        "statistics.filter_cutoff": float(
+            SAMPLING_HZ / np.pi * np.arctan(np.tan(np.pi * 20.0 / SAMPLING_HZ)
+                                            * (np.sqrt(2.0) - 1.0) ** (1 / 10)))},
     "catalog, causal single-pass filter": {"statistics.filter_zero_phase": False},
 }
 LABELS = {"mean_N": "Fm [N]", "std_N": "σ [N]", "stat_max_N": "Fm+3σ [N]",

@@ -47,5 +47,8 @@ def test_en50318_validation_example_reproduces_the_catalog_caveat(tmp_path: Path
         "catalog, causal single-pass filter")]
     assert quoted_filters == printed_filters
     # in every variant, only the 250 km/h actual maximum may fall outside its range
-    assert all(set(fails) <= {"max_N"} for fails in (f for _, f in by_variant.values()))
-    assert "| 250 km/h |" in page.read_text()
+    for (_, speed), (_, fails) in by_variant.items():
+        assert set(fails) <= ({"max_N"} if speed == 250 else set()), (speed, fails)
+    # docs/validation.md is this example's output (regenerate it when the physics changes)
+    committed = (Path(__file__).parents[2] / "docs" / "validation.md").read_text()
+    assert page.read_text() == committed

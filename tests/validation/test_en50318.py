@@ -44,6 +44,14 @@ def test_published_codes_agree_within_the_spread_of_the_codes(en50318_runs: dict
     assert min(published_std) * 0.85 <= stats.std_N <= max(published_std) * 1.15
 
 
+@pytest.mark.parametrize("speed", [250, 300])
+def test_every_step_converged(en50318_runs: dict, speed: int) -> None:
+    """The contact / slack-dropper active set settled within every step (no capped iteration)."""
+    _, result, _ = en50318_runs[speed]
+    assert result.attrs["counter_unconverged_steps"] == 0
+    assert result.attrs["counter_max_active_set_iterations"] < 10
+
+
 def test_faster_train_gives_more_dynamic_force(en50318_runs: dict) -> None:
     assert en50318_runs[300][2].std_N > en50318_runs[250][2].std_N
     assert en50318_runs[300][2].max_uplift_support_mm > en50318_runs[250][2].max_uplift_support_mm

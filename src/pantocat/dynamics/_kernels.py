@@ -140,8 +140,9 @@ class DropperOps(NamedTuple):
     col_ptr: NDArray[np.int64]  # (n_d + 1,) offsets into col_val
     col_val: NDArray[np.float64]
     params: NDArray[np.float64]  # [compression ratio, 1 if slack modelled, Rayleigh beta]
-    # A slack dropper carries neither its elastic force nor its share of the stiffness-proportional
-    # Rayleigh damping (ck k_d on the relative velocity): the correction cancels both.
+    # A dropper's force is its elastic tension plus its share of the stiffness-proportional
+    # Rayleigh damping (ck k_d on the relative velocity); when that total would push, the
+    # dropper is slack and the correction cancels both parts (times 1 - compression ratio).
 
 
 class PantographOps(NamedTuple):
@@ -179,8 +180,7 @@ class Workspace(NamedTuple):
     node_cols: NDArray[np.float64]  # (2, 2, n) S⁻¹ e for (slot, w/theta) of two cached nodes
     node_win: NDArray[np.int64]  # (2, 2, 2) windows [lo, hi) of node_cols
     node_of_slot: NDArray[np.int64]  # (2,) node held by each slot, -1 if none
-    t_free: NDArray[np.float64]  # (n_d,) elastic dropper tension of u_free (slack test)
-    t_corr: NDArray[np.float64]  # (n_d,) elastic + viscous dropper force of u_free (correction)
+    t_corr: NDArray[np.float64]  # (n_d,) elastic + viscous dropper force of u_free
     g_wc: NDArray[np.float64]  # (n_d,) (e_mw - e_cw) · S⁻¹ N for every dropper
     active: NDArray[np.int64]  # (n_d,) indices of slack droppers in the small system
     small_a: NDArray[np.float64]  # (n_d + 1, n_d + 1)
@@ -584,7 +584,7 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
     node_cols, node_win = work.node_cols, work.node_win
     col_start, col_ptr, col_val = drop.col_start, drop.col_ptr, drop.col_val
     mw_dofs, cw_dofs = drop.mw_dof, drop.cw_dof
-    t_free, t_corr, g_wc = work.t_free, work.t_corr, work.g_wc
+    t_corr, g_wc = work.t_corr, work.g_wc
     # dropper force with its viscous part: k (g·u) + ck k (g·v[n+1]), v[n+1] = a1 (u - u[n]) - ...
     viscous_scale = 1.0 + ck * a1
     cached_element = -1
@@ -677,7 +677,6 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                 um = u_next[mw] + rhs[mw] if mw >= 0 else 0.0
                 uc = u_next[cw] + rhs[cw] if cw >= 0 else 0.0
                 k_d = drop.stiffness[d]
-                t_free[d] = drop.preload[d] + k_d * (um - uc)
                 history = 0.0  # g · (a1 u[n] + a4 v[n] + a5 a[n]), u, v, a still at step n
                 if mw >= 0:
                     history += a1 * u[mw] + a4 * v[mw] + a5 * a[mw]
@@ -759,13 +758,16 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                         changed = True
             if slack_modelled:
                 for d in range(n_d):
-                    tension = t_free[d] + drop.stiffness[d] * beta1 * fc * g_wc[d]
+                    # slack when the total (elastic + viscous) force would push: the force law
+                    # max(T, r T) is then continuous, so a consistent active set always exists
+                    kv = drop.stiffness[d] * viscous_scale
+                    tension = t_corr[d] + kv * beta1 * fc * g_wc[d]
                     for r in range(n_act):
                         ed = work.active[r]
                         gw = (_dropper_at(col_start, col_ptr, col_val, ed, drop.mw_dof[d])
                               - _dropper_at(col_start, col_ptr, col_val, ed, drop.cw_dof[d]))
                         if gw != 0.0:
-                            tension += drop.stiffness[d] * beta1 * sb[r + 1] * gw
+                            tension += kv * beta1 * sb[r + 1] * gw
                     now_slack = 1 if tension < 0.0 else 0
                     if now_slack != slack[d]:
                         slack[d] = now_slack
@@ -881,4 +883,4 @@ def record_sample(rec: Recorder, line: ContactLine, drop: DropperOps, state: Sta
         rate = (v[mw] if mw >= 0 else 0.0) - (v[cw] if cw >= 0 else 0.0)
         elastic = drop.preload[d] + drop.stiffness[d] * stretch
         force = elastic + ck * drop.stiffness[d] * rate
-        rec.dropper_force[r, d] = force if elastic >= 0.0 else ratio * force
+        rec.dropper_force[r, d] = force if force >= 0.0 else ratio * force

@@ -69,7 +69,6 @@ def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.f
         load = contact_load_vector(system, x)
         w_c = cho_solve(factor, load)
         gap_free = ref + up_free[0] - static_contact_wire_height(system, x) - load @ u_free
-        t_free = drop.preload + drop.stiffness * (g.T @ u_free)
         # a slack dropper also loses its stiffness-proportional damping ck k_d (g · v[n+1])
         viscous = 1 + ck * a1
         t_corr = (drop.preload + drop.stiffness * viscous * (g.T @ u_free)
@@ -98,7 +97,8 @@ def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.f
                     contact, changed = False, True
                 elif not contact and gap_free - b1 * (load @ w_drop[:, act]) @ c > 0:
                     contact, changed = True, True
-            tension = t_free + drop.stiffness * b1 * (g.T @ (f * w_c + w_drop[:, act] @ c))
+            # slack when the total (elastic + viscous) force would push
+            tension = t_corr + drop.stiffness * viscous * b1 * (g.T @ (f * w_c + w_drop[:, act] @ c))
             new_slack = (tension < 0) & (ratio < 1)
             if not np.array_equal(new_slack, slack):
                 slack, changed = new_slack, True

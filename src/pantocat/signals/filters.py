@@ -7,10 +7,11 @@ the line and the statistics do not depend on a filter delay.
 
 Filtering twice squares the magnitude response, which would move the -3 dB point below the
 stated cut-off (to 18.3 Hz for a 5th-order filter designed at 20 Hz). The zero-phase filter is
-therefore designed at ``cutoff / (sqrt(2) - 1) ** (1 / (2 order))`` so that the applied
-forward-backward response is -3 dB at the stated cut-off, as a single-pass Butterworth is; the
-roll-off beyond it is twice as steep. A causal single pass (``zero_phase=False``) is available for
-comparison with measurement systems that filter online.
+therefore designed at a higher cut-off (21.8 Hz for 5th order at 2 kHz sampling, see
+:func:`zero_phase_design_cutoff`) so that the applied forward-backward response is -3 dB at the
+stated cut-off, as a single-pass Butterworth is; the roll-off beyond it is twice as steep.
+A causal single pass (``zero_phase=False``) is available for comparison with measurement systems
+that filter online.
 """
 
 from __future__ import annotations
@@ -27,13 +28,15 @@ def butterworth_sos(cutoff: float, fs: float, order: int) -> NDArray[np.float64]
     return scipy.signal.butter(order, cutoff, btype="low", fs=fs, output="sos")
 
 
-def zero_phase_design_cutoff(cutoff: float, order: int) -> float:
-    """Design cut-off [Hz] whose forward-backward Butterworth response is -3 dB at ``cutoff``.
+def zero_phase_design_cutoff(cutoff: float, order: int, fs: float) -> float:
+    """Design cut-off [Hz] whose forward-backward digital Butterworth is -3 dB at ``cutoff``.
 
-    The forward-backward magnitude is |H|² = 1 / (1 + (f / f_d)^(2 order)); setting it to
-    1 / sqrt(2) at f = cutoff gives f_d = cutoff / (sqrt(2) - 1)^(1 / (2 order)).
+    The digital Butterworth (bilinear transform) has |H|² = 1 / (1 + (t / t_d)^(2 order)) with
+    t = tan(pi f / fs); filtering forward and backward gives |H|² overall, which is 1 / sqrt(2)
+    at f = cutoff when t_d = tan(pi cutoff / fs) / (sqrt(2) - 1)^(1 / (2 order)).
     """
-    return float(cutoff / (np.sqrt(2.0) - 1.0) ** (1.0 / (2 * order)))
+    warped = np.tan(np.pi * cutoff / fs) / (np.sqrt(2.0) - 1.0) ** (1.0 / (2 * order))
+    return float(fs / np.pi * np.arctan(warped))
 
 
 def lowpass(signal: ArrayLike, fs: float, cutoff: float = 20.0, order: int = 5,
@@ -48,7 +51,9 @@ def lowpass(signal: ArrayLike, fs: float, cutoff: float = 20.0, order: int = 5,
     axis
         Axis of ``signal`` along which time runs.
     """
-    design = zero_phase_design_cutoff(cutoff, order) if zero_phase else cutoff
+    if not 0 < cutoff < fs / 2:
+        raise ValueError(f"cutoff {cutoff} Hz must be in (0, fs/2 = {fs / 2} Hz)")
+    design = zero_phase_design_cutoff(cutoff, order, fs) if zero_phase else cutoff
     sos = butterworth_sos(design, fs, order)
     data = np.asarray(signal, dtype=float)
     if zero_phase:

@@ -47,8 +47,8 @@ class ContactForceStatistics:
     n_samples: int
 
     def to_dict(self) -> dict[str, float | int | bool | None]:
-        """Plain values for JSON; a statistic that is undefined (NaN) becomes None (null)."""
-        return {k: (None if isinstance(v, float) and math.isnan(v) else v)
+        """Plain values for JSON; a statistic that is undefined (NaN, infinite) becomes None."""
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                 for k, v in asdict(self).items()}
 
 
