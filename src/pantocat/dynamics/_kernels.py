@@ -210,33 +210,6 @@ class Recorder(NamedTuple):
 # --------------------------------------------------------------------------------------------
 
 
-@njit(cache=True, fastmath={"reassoc", "contract"})
-def band_matvec(rows: NDArray[np.float64], x: NDArray[np.float64],
-                out: NDArray[np.float64]) -> None:
-    """out = A x for A stored by rows, ``rows[i, k] = A[i, i + k - kd]``."""
-    n, width = rows.shape
-    kd = (width - 1) // 2
-    for i in range(min(kd, n)):
-        acc = 0.0
-        for k in range(width):
-            j = i + k - kd
-            if 0 <= j < n:
-                acc += rows[i, k] * x[j]
-        out[i] = acc
-    for i in range(kd, n - kd):
-        acc = 0.0
-        for k in range(width):
-            acc += rows[i, k] * x[i + k - kd]
-        out[i] = acc
-    for i in range(max(kd, n - kd), n):
-        acc = 0.0
-        for k in range(width):
-            j = i + k - kd
-            if 0 <= j < n:
-                acc += rows[i, k] * x[j]
-        out[i] = acc
-
-
 @njit(cache=True)
 def _band_rows(rows: NDArray[np.float64], x: NDArray[np.float64], out: NDArray[np.float64],
                first: int, last: int) -> None:
@@ -250,6 +223,21 @@ def _band_rows(rows: NDArray[np.float64], x: NDArray[np.float64], out: NDArray[n
             if 0 <= j < n:
                 acc += rows[i, k] * x[j]
         out[i] = acc
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def band_matvec(rows: NDArray[np.float64], x: NDArray[np.float64],
+                out: NDArray[np.float64]) -> None:
+    """out = A x for A stored by rows, ``rows[i, k] = A[i, i + k - kd]``."""
+    n, width = rows.shape
+    kd = (width - 1) // 2
+    _band_rows(rows, x, out, 0, min(kd, n))
+    for i in range(kd, n - kd):
+        acc = 0.0
+        for k in range(width):
+            acc += rows[i, k] * x[i + k - kd]
+        out[i] = acc
+    _band_rows(rows, x, out, max(kd, n - kd), n)
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"})

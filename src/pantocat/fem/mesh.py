@@ -46,10 +46,6 @@ class LineMesh:
         return int(self.node_x.size)
 
     @property
-    def element_lengths(self) -> NDArray[np.float64]:
-        return np.diff(self.node_x)
-
-    @property
     def support_x(self) -> NDArray[np.float64]:
         return self.node_x[self.support_nodes]
 

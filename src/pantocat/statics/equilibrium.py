@@ -54,14 +54,6 @@ class StaticState:
     slack: NDArray[np.bool_]
     slack_force: NDArray[np.float64]
 
-    def dropper_tension(self, system: CatenarySystem) -> NDArray[np.float64]:
-        """Dropper tensions [N] (compression scaled by the stiffness ratio)."""
-        drop = system.droppers
-        linear = drop.preload + drop.stiffness * (
-            take(self.displacement, drop.messenger_dof) - take(self.displacement,
-                                                                 drop.contact_dof))
-        return np.where(linear >= 0, linear, drop.compression_ratio * linear)
-
 
 def take(vector: NDArray[np.float64], dofs: NDArray[np.int64]) -> NDArray[np.float64]:
     """vector[dofs] with 0 where a DOF is fixed (-1)."""

@@ -39,6 +39,7 @@ from pantocat.fem.mesh import CW_W, MW_W, LineMesh
 from pantocat.model.catenary import Catenary
 
 _DROPPER_WEIGHT_ITERATIONS = 20
+_SLACK_ITERATIONS = 50
 
 
 @dataclass(frozen=True)
@@ -231,7 +232,7 @@ def static_shape(catenary: Catenary, mesh: LineMesh,
     fixed = np.array([support_cw[0], support_cw[-1], support_mw[0], support_mw[-1]])
     fixed_values = np.array([design_cw, design_cw, design_mw, design_mw])
     taut = np.ones(n_d, dtype=bool)
-    for _ in range(_DROPPER_WEIGHT_ITERATIONS):
+    for _ in range(_SLACK_ITERATIONS):
         rows, cols, k_vals, _ = full_catenary_triplets(
             catenary, mesh, configuration.dropper_stiffness, configuration.dropper_length, taut)
         k = scipy.sparse.csr_matrix((k_vals, (rows, cols)), shape=(4 * n, 4 * n))
