@@ -25,8 +25,10 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 from numpy.typing import NDArray
+
+from pantocat.fem.partitioned import CHAINS, partition
 
 # Indices into LinearOperator.coef
 A0, A1, A2, A3, A4, A5, ALPHA, CM, CK, P, Q, DT, GAMMA = range(13)
@@ -58,26 +60,76 @@ class LinearOperator(NamedTuple):
     sparse_offsets: NDArray[np.int64]  # (2, 6)
     sparse_rows: NDArray[np.int64]  # (2,) the run [lo, hi)
     coef: NDArray[np.float64]  # Newmark / HHT / Rayleigh coefficients, see indices above
+    # The partitioned factor of S (pantocat.fem.partitioned) used by cholesky_solve_inplace; the
+    # part arrays are empty when the matrix is too small to partition. Parts' factors are scaled
+    # like forward / backward and stored at the parts' global rows.
+    chain_forward: NDArray[np.float64]  # (n, kd+1)
+    chain_backward: NDArray[np.float64]  # (n, kd+1)
+    chain_inv_diag: NDArray[np.float64]  # (n,)
+    part_start: NDArray[np.int64]  # (P,)
+    part_length: NDArray[np.int64]  # (P,)
+    coupling_left: NDArray[np.float64]  # (P-1, kd, kd)
+    coupling_right: NDArray[np.float64]  # (P-1, kd, kd)
+    separator_inverse: NDArray[np.float64]  # ((P-1) kd, (P-1) kd)
+    separator_work: NDArray[np.float64]  # ((P-1) kd,) scratch
+    spike_meta: NDArray[np.int64]  # (P, 4): left offset, left rows, right offset, right rows
+    spike_values: NDArray[np.float64]  # spike windows, each (rows, kd) in row order
 
 
-def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.float64],
-                    coef: NDArray[np.float64]) -> LinearOperator:
-    """Build the kernel's operator from LAPACK lower band storage of L and of M."""
+def _scaled_factor(factor_lower: NDArray[np.float64]
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """forward, backward and 1 / diagonal of a factor in LAPACK lower storage (see above)."""
     kd1, n = factor_lower.shape
-    kd = kd1 - 1
     diag = factor_lower[0]
+    safe = np.where(diag != 0.0, diag, 1.0)  # unused columns of a partitioned factor are zero
     forward = np.zeros((n, kd1))
     backward = np.zeros((n, kd1))
     for k in range(1, min(kd1, n)):
         # L[j + k, j] = factor_lower[k, j]
-        backward[: n - k, k] = factor_lower[k, : n - k] / diag[: n - k]
-        forward[k:, k] = factor_lower[k, : n - k] / diag[k:]
+        backward[: n - k, k] = factor_lower[k, : n - k] / safe[: n - k]
+        forward[k:, k] = factor_lower[k, : n - k] / safe[k:]
+    return forward, backward, np.where(diag != 0.0, 1.0 / safe, 0.0)
+
+
+def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.float64],
+                    coef: NDArray[np.float64],
+                    s_lower: NDArray[np.float64] | None = None) -> LinearOperator:
+    """Build the kernel's operator from LAPACK lower band storage of L and of M.
+
+    With ``s_lower`` (S itself, whose factor L is) the solves of the time loop use the
+    partitioned factor of :mod:`pantocat.fem.partitioned` when S is large enough.
+    """
+    kd1, n = factor_lower.shape
+    kd = kd1 - 1
+    forward, backward, inv_diag = _scaled_factor(factor_lower)
     mass_rows = np.zeros((n, 2 * kd + 1))
     for k in range(min(kd1, n)):
         mass_rows[: n - k, kd + k] = mass_lower[k, : n - k]  # M[i, i + k]
         mass_rows[k:, kd - k] = mass_lower[k, : n - k]  # M[i, i - k]
     values, offsets, run = _sparse_rows(mass_rows)
-    return LinearOperator(forward, backward, 1.0 / diag, mass_rows, values, offsets, run, coef)
+    parts = partition(s_lower) if s_lower is not None and kd == 5 else None
+    if parts is None:
+        empty_i = np.zeros(0, dtype=np.int64)
+        chain = (forward[:0], backward[:0], inv_diag[:0], empty_i, empty_i.copy(),
+                 np.zeros((0, kd, kd)), np.zeros((0, kd, kd)), np.zeros((0, 0)), np.zeros(0),
+                 np.zeros((0, 4), dtype=np.int64), np.zeros(0))
+    else:
+        c_fwd, c_bwd, c_inv = _scaled_factor(parts.factor_lower)
+        meta = np.zeros((parts.n_parts, 4), dtype=np.int64)
+        chunks: list[NDArray[np.float64]] = []
+        offset = 0
+        for j in range(parts.n_parts):
+            for side, spike in ((0, parts.spike_left[j]), (2, parts.spike_right[j])):
+                meta[j, side] = offset
+                meta[j, side + 1] = spike.shape[0]
+                chunks.append(spike.ravel())
+                offset += spike.size
+        chain = (c_fwd, c_bwd, c_inv, parts.part_start.astype(np.int64),
+                 parts.part_length.astype(np.int64), parts.coupling_left, parts.coupling_right,
+                 parts.separator_inverse, np.zeros(parts.separator_inverse.shape[0]), meta,
+                 np.concatenate(chunks))
+    return LinearOperator(forward, backward, inv_diag, mass_rows, values, offsets, run, coef,
+                          *chain)
 
 
 def _sparse_rows(mass_rows: NDArray[np.float64]
@@ -255,20 +307,26 @@ def mass_product(op: LinearOperator, x: NDArray[np.float64], out: NDArray[np.flo
                               offsets[0, 4], offsets[0, 5])
     o0, o1, o2, o3, o4, o5 = (offsets[1, 0], offsets[1, 1], offsets[1, 2], offsets[1, 3],
                               offsets[1, 4], offsets[1, 5])
-    for i in range(lo, hi, 2):
-        v = values[i]
-        out[i] = (v[0] * x[i + e0] + v[1] * x[i + e1] + v[2] * x[i + e2] + v[3] * x[i + e3]
-                  + v[4] * x[i + e4] + v[5] * x[i + e5])
-        j = i + 1
-        w = values[j]
-        out[j] = (w[0] * x[j + o0] + w[1] * x[j + o1] + w[2] * x[j + o2] + w[3] * x[j + o3]
-                  + w[4] * x[j + o4] + w[5] * x[j + o5])
+    # direct 2-D indexing (a row view per iteration would cost a reference count) and unsigned
+    # indices (no negative-index wraparound test): twice as fast as the plain loop
+    for row in range(lo, hi, 2):
+        i = uint64(row)
+        out[i] = (values[i, 0] * x[uint64(row + e0)] + values[i, 1] * x[uint64(row + e1)]
+                  + values[i, 2] * x[uint64(row + e2)] + values[i, 3] * x[uint64(row + e3)]
+                  + values[i, 4] * x[uint64(row + e4)] + values[i, 5] * x[uint64(row + e5)])
+        j = uint64(row + 1)
+        out[j] = (values[j, 0] * x[uint64(row + 1 + o0)] + values[j, 1] * x[uint64(row + 1 + o1)]
+                  + values[j, 2] * x[uint64(row + 1 + o2)] + values[j, 3] * x[uint64(row + 1 + o3)]
+                  + values[j, 4] * x[uint64(row + 1 + o4)] + values[j, 5] * x[uint64(row + 1 + o5)])
     _band_rows(op.mass_rows, x, out, hi, n)
 
 
 @njit(cache=True)
 def cholesky_solve_inplace(op: LinearOperator, b: NDArray[np.float64]) -> None:
     """Overwrite b with S⁻¹ b (forward then backward sweep of the scaled factor)."""
+    if op.part_start.size == CHAINS:
+        _partitioned_solve(op, b)
+        return
     fwd, bwd, inv = op.forward, op.backward, op.inv_diag
     n, kd1 = fwd.shape
     kd = kd1 - 1
@@ -287,13 +345,14 @@ def cholesky_solve_inplace(op: LinearOperator, b: NDArray[np.float64]) -> None:
         b[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"contract"})
 def _solve_kd5(fwd: NDArray[np.float64], bwd: NDArray[np.float64], inv: NDArray[np.float64],
                b: NDArray[np.float64]) -> None:
     """The sweeps of :func:`cholesky_solve_inplace` unrolled for half-bandwidth 5 (the catenary).
 
-    The older terms are summed apart so that only one multiply-add per row waits for the
-    previous row's result (the sweep is latency-bound, not flop-bound).
+    The sweep is latency-bound, not flop-bound: the last five results stay in registers (read
+    back from memory they would add a store-to-load forwarding delay to every row) and the
+    older terms are summed apart, so one multiply-add per row waits for the previous row.
     """
     n = b.size
     for i in range(5):
@@ -301,19 +360,167 @@ def _solve_kd5(fwd: NDArray[np.float64], bwd: NDArray[np.float64], inv: NDArray[
         for k in range(i, 0, -1):
             s -= fwd[i, k] * b[i - k]
         b[i] = s
-    for i in range(5, n):
-        early = b[i] * inv[i] - fwd[i, 5] * b[i - 5] - fwd[i, 4] * b[i - 4]
-        middle = fwd[i, 3] * b[i - 3] + fwd[i, 2] * b[i - 2]
-        b[i] = (early - middle) - fwd[i, 1] * b[i - 1]
+    x1, x2, x3, x4, x5 = b[4], b[3], b[2], b[1], b[0]
+    for row in range(5, n):
+        r = uint64(row)  # unsigned: no negative-index wraparound test on the chain
+        x = (b[r] * inv[r] - fwd[r, 5] * x5 - fwd[r, 4] * x4) - (
+            fwd[r, 3] * x3 + fwd[r, 2] * x2) - fwd[r, 1] * x1
+        b[r] = x
+        x5, x4, x3, x2, x1 = x4, x3, x2, x1, x
     for i in range(n - 1, n - 6, -1):
         s = b[i] * inv[i]
         for k in range(n - 1 - i, 0, -1):
             s -= bwd[i, k] * b[i + k]
         b[i] = s
-    for i in range(n - 6, -1, -1):
-        early = b[i] * inv[i] - bwd[i, 5] * b[i + 5] - bwd[i, 4] * b[i + 4]
-        middle = bwd[i, 3] * b[i + 3] + bwd[i, 2] * b[i + 2]
-        b[i] = (early - middle) - bwd[i, 1] * b[i + 1]
+    x1, x2, x3, x4, x5 = b[n - 5], b[n - 4], b[n - 3], b[n - 2], b[n - 1]
+    for row in range(n - 6, -1, -1):
+        r = uint64(row)
+        x = (b[r] * inv[r] - bwd[r, 5] * x5 - bwd[r, 4] * x4) - (
+            bwd[r, 3] * x3 + bwd[r, 2] * x2) - bwd[r, 1] * x1
+        b[r] = x
+        x5, x4, x3, x2, x1 = x4, x3, x2, x1, x
+
+
+@njit(cache=True, inline="always")
+def _chain_row_forward(fwd, inv, b, r, t):
+    s = b[r] * inv[r]
+    for k in range(min(5, t), 0, -1):
+        s -= fwd[r, k] * b[r - k]
+    b[r] = s
+
+
+@njit(cache=True, inline="always")
+def _chain_row_backward(bwd, inv, b, r, t):
+    s = b[r] * inv[r]
+    for k in range(min(5, t), 0, -1):
+        s -= bwd[r, k] * b[r + k]
+    b[r] = s
+
+
+@njit(cache=True, fastmath={"contract"})
+def _four_chains(fwd: NDArray[np.float64], bwd: NDArray[np.float64], inv: NDArray[np.float64],
+                 starts: NDArray[np.int64], lengths: NDArray[np.int64],
+                 b: NDArray[np.float64]) -> None:
+    """Forward and backward sweeps of four independent parts (half-bandwidth 5) in lockstep.
+
+    Each chain keeps its last five results in registers (reading them back from memory puts a
+    store-to-load forwarding delay on the dependency chain) and indexes with unsigned integers
+    (no negative-index wraparound test); the four chains are independent, so their
+    multiply-adds overlap and the sweep becomes bound by loads rather than by latency. The
+    parts' common length runs in lockstep, the longer parts' extra rows before (backward) or
+    after (forward) it.
+    """
+    m = lengths.min()
+    s0, s1, s2, s3 = starts[0], starts[1], starts[2], starts[3]
+    for j in range(4):
+        for t in range(5):
+            _chain_row_forward(fwd, inv, b, starts[j] + t, t)
+    p1, p2, p3, p4, p5 = b[s0 + 4], b[s0 + 3], b[s0 + 2], b[s0 + 1], b[s0]
+    q1, q2, q3, q4, q5 = b[s1 + 4], b[s1 + 3], b[s1 + 2], b[s1 + 1], b[s1]
+    r1, r2, r3, r4, r5 = b[s2 + 4], b[s2 + 3], b[s2 + 2], b[s2 + 1], b[s2]
+    w1, w2, w3, w4, w5 = b[s3 + 4], b[s3 + 3], b[s3 + 2], b[s3 + 1], b[s3]
+    for t in range(5, m):
+        i = uint64(s0 + t)
+        x = (b[i] * inv[i] - fwd[i, 5] * p5 - fwd[i, 4] * p4) - (
+            fwd[i, 3] * p3 + fwd[i, 2] * p2) - fwd[i, 1] * p1
+        b[i] = x
+        p5, p4, p3, p2, p1 = p4, p3, p2, p1, x
+        i = uint64(s1 + t)
+        x = (b[i] * inv[i] - fwd[i, 5] * q5 - fwd[i, 4] * q4) - (
+            fwd[i, 3] * q3 + fwd[i, 2] * q2) - fwd[i, 1] * q1
+        b[i] = x
+        q5, q4, q3, q2, q1 = q4, q3, q2, q1, x
+        i = uint64(s2 + t)
+        x = (b[i] * inv[i] - fwd[i, 5] * r5 - fwd[i, 4] * r4) - (
+            fwd[i, 3] * r3 + fwd[i, 2] * r2) - fwd[i, 1] * r1
+        b[i] = x
+        r5, r4, r3, r2, r1 = r4, r3, r2, r1, x
+        i = uint64(s3 + t)
+        x = (b[i] * inv[i] - fwd[i, 5] * w5 - fwd[i, 4] * w4) - (
+            fwd[i, 3] * w3 + fwd[i, 2] * w2) - fwd[i, 1] * w1
+        b[i] = x
+        w5, w4, w3, w2, w1 = w4, w3, w2, w1, x
+    for j in range(4):
+        for t in range(m, lengths[j]):
+            _chain_row_forward(fwd, inv, b, starts[j] + t, t)
+    # backward: t counts rows from the part's end
+    for j in range(4):
+        last = starts[j] + lengths[j] - 1
+        for t in range(5 + lengths[j] - m):
+            _chain_row_backward(bwd, inv, b, last - t, t)
+    e0, e1, e2, e3 = s0 + m - 6, s1 + m - 6, s2 + m - 6, s3 + m - 6
+    p1, p2, p3, p4, p5 = b[e0 + 1], b[e0 + 2], b[e0 + 3], b[e0 + 4], b[e0 + 5]
+    q1, q2, q3, q4, q5 = b[e1 + 1], b[e1 + 2], b[e1 + 3], b[e1 + 4], b[e1 + 5]
+    r1, r2, r3, r4, r5 = b[e2 + 1], b[e2 + 2], b[e2 + 3], b[e2 + 4], b[e2 + 5]
+    w1, w2, w3, w4, w5 = b[e3 + 1], b[e3 + 2], b[e3 + 3], b[e3 + 4], b[e3 + 5]
+    for u in range(m - 5):
+        i = uint64(e0 - u)
+        x = (b[i] * inv[i] - bwd[i, 5] * p5 - bwd[i, 4] * p4) - (
+            bwd[i, 3] * p3 + bwd[i, 2] * p2) - bwd[i, 1] * p1
+        b[i] = x
+        p5, p4, p3, p2, p1 = p4, p3, p2, p1, x
+        i = uint64(e1 - u)
+        x = (b[i] * inv[i] - bwd[i, 5] * q5 - bwd[i, 4] * q4) - (
+            bwd[i, 3] * q3 + bwd[i, 2] * q2) - bwd[i, 1] * q1
+        b[i] = x
+        q5, q4, q3, q2, q1 = q4, q3, q2, q1, x
+        i = uint64(e2 - u)
+        x = (b[i] * inv[i] - bwd[i, 5] * r5 - bwd[i, 4] * r4) - (
+            bwd[i, 3] * r3 + bwd[i, 2] * r2) - bwd[i, 1] * r1
+        b[i] = x
+        r5, r4, r3, r2, r1 = r4, r3, r2, r1, x
+        i = uint64(e3 - u)
+        x = (b[i] * inv[i] - bwd[i, 5] * w5 - bwd[i, 4] * w4) - (
+            bwd[i, 3] * w3 + bwd[i, 2] * w2) - bwd[i, 1] * w1
+        b[i] = x
+        w5, w4, w3, w2, w1 = w4, w3, w2, w1, x
+
+
+@njit(cache=True)
+def _partitioned_solve(op: LinearOperator, b: NDArray[np.float64]) -> None:
+    """b = S⁻¹ b by the partitioned factor (see :mod:`pantocat.fem.partitioned`)."""
+    starts, lengths = op.part_start, op.part_length
+    _four_chains(op.chain_forward, op.chain_backward, op.chain_inv_diag, starts, lengths, b)
+    n_sep = starts.size - 1
+    kd = op.coupling_left.shape[1]
+    g = op.separator_work
+    for j in range(n_sep):
+        end = starts[j] + lengths[j]
+        nxt = starts[j + 1]
+        for r in range(kd):
+            acc = b[end + r]
+            for c in range(kd):
+                acc -= op.coupling_left[j, r, c] * b[end - kd + c]
+                acc -= op.coupling_right[j, r, c] * b[nxt + c]
+            g[j * kd + r] = acc
+    inv = op.separator_inverse
+    for j in range(n_sep):
+        end = starts[j] + lengths[j]
+        for r in range(kd):
+            acc = 0.0
+            row = j * kd + r
+            for c in range(n_sep * kd):
+                acc += inv[row, c] * g[c]
+            b[end + r] = acc
+    meta, values = op.spike_meta, op.spike_values
+    for j in range(starts.size):
+        if j > 0:  # columns of the separator before part j, from the part's first row
+            ptr, rows = meta[j, 0], meta[j, 1]
+            sep = starts[j] - kd
+            for i in range(rows):
+                acc = 0.0
+                for c in range(kd):
+                    acc += values[ptr + i * kd + c] * b[sep + c]
+                b[starts[j] + i] -= acc
+        if j < n_sep:  # columns of the separator after part j, ending at the part's last row
+            ptr, rows = meta[j, 2], meta[j, 3]
+            sep = starts[j] + lengths[j]
+            first = sep - rows
+            for i in range(rows):
+                acc = 0.0
+                for c in range(kd):
+                    acc += values[ptr + i * kd + c] * b[sep + c]
+                b[first + i] -= acc
 
 
 @njit(cache=True)

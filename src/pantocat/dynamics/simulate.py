@@ -8,12 +8,15 @@ returns an :class:`xarray.Dataset`.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
+from numpy.typing import NDArray
 
 from pantocat import __version__
 from pantocat.dynamics import _kernels as kernels
@@ -55,6 +58,24 @@ class PreparedRun:
         return self.case.run.record_every
 
 
+@dataclass(frozen=True)
+class SharedSystem:
+    """The part of a prepared run that depends only on the catenary, the mesh and the integrator:
+    assembled and factorized matrices, dropper influence columns and the static solver.
+
+    Runs whose cases agree on :func:`shared_key` (speed, pantograph, contact stiffness, run
+    length and statistics may differ) reuse one of these (see :func:`prepare`).
+    """
+
+    key: str
+    system: CatenarySystem
+    configuration: StaticConfiguration
+    coefficients: IntegratorCoefficients
+    operator: kernels.LinearOperator
+    droppers: kernels.DropperOps
+    static_solver: StaticSolver
+
+
 def build_system(case: Case) -> tuple[CatenarySystem, StaticConfiguration]:
     """Mesh, form-find and assemble the catenary of ``case``."""
     mesh = build_mesh(case.catenary, case.run.element_length)
@@ -62,7 +83,76 @@ def build_system(case: Case) -> tuple[CatenarySystem, StaticConfiguration]:
     return assemble_catenary(case.catenary, mesh, configuration), configuration
 
 
-def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
+def shared_key(case: Case) -> str:
+    """The fields that fix the catenary matrices and the time-step operator, as canonical JSON.
+
+    Two cases with equal keys can share one :class:`SharedSystem`.
+    """
+    run = case.run
+    return json.dumps({
+        "catenary": case.catenary.model_dump(mode="json"),
+        "run": {name: getattr(run, name) for name in (
+            "time_step", "element_length", "integrator", "newmark_beta", "newmark_gamma",
+            "hht_alpha")},
+    }, sort_keys=True)
+
+
+def prepare_shared(case: Case) -> SharedSystem:
+    """Build the matrices and operators of ``case`` that runs with the same :func:`shared_key`
+    reuse: the expensive part of :func:`prepare` (mesh, form finding, assembly, factorizations,
+    dropper influence columns)."""
+    check_case(case)
+    run = case.run
+    system, configuration = build_system(case)
+    coefficients = IntegratorCoefficients.from_run(run)
+    p, q = coefficients.effective_scalars(system.damping_alpha, system.damping_beta)
+    s_lower = p * system.mass + q * system.stiffness
+    factor = cholesky(s_lower)
+    coef = np.array([
+        coefficients.a0, coefficients.a1, coefficients.a2, coefficients.a3, coefficients.a4,
+        coefficients.a5, coefficients.alpha, system.damping_alpha, system.damping_beta, p, q,
+        coefficients.dt, coefficients.gamma,
+    ])
+    operator = kernels.linear_operator(factor, system.mass, coef, s_lower)
+    drop = system.droppers
+    starts, ptr, values = kernels.dropper_columns(operator, drop.messenger_dof, drop.contact_dof,
+                                                  COLUMN_TOLERANCE)
+    droppers = kernels.DropperOps(
+        mw_dof=drop.messenger_dof, cw_dof=drop.contact_dof, stiffness=drop.stiffness,
+        preload=drop.preload, col_start=starts, col_ptr=ptr, col_val=values,
+        params=np.array([drop.compression_ratio, 1.0 if drop.compression_ratio < 1.0 else 0.0,
+                         system.damping_beta]),
+    )
+    solver = StaticSolver(system)
+    if drop.compression_ratio < 1.0:
+        _ = solver.dropper_columns  # computed once here, shared by every run of this system
+    return SharedSystem(shared_key(case), system, configuration, coefficients, operator, droppers,
+                        solver)
+
+
+def contact_wire_offset_at_nodes(node_x: NDArray[np.float64], position: NDArray[np.float64],
+                                 offset: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Height offset [m] and slope offset [-] of the contact wire at every node, shape (n, 2).
+
+    ``offset`` [m] is given at increasing ``position`` [m] and interpolated linearly (held
+    constant beyond the ends); the slope is the derivative of that interpolant at the nodes
+    (central differences of the node values).
+    """
+    position = np.asarray(position, dtype=float)
+    offset = np.asarray(offset, dtype=float)
+    if position.ndim != 1 or position.shape != offset.shape or position.size < 2:
+        raise ValueError("position and offset must be 1-D arrays of equal length >= 2")
+    if not np.all(np.diff(position) > 0):
+        raise ValueError("offset positions must be strictly increasing")
+    if not (np.isfinite(position).all() and np.isfinite(offset).all()):
+        raise ValueError("offset positions and values must be finite")
+    dz = np.interp(node_x, position, offset)
+    return np.column_stack([dz, np.gradient(dz, node_x)])
+
+
+def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem | None = None,
+            contact_wire_offset: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+            ) -> PreparedRun:
     """Build the time-loop operators and the initial static equilibrium of ``case``.
 
     Parameters
@@ -71,19 +161,31 @@ def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
         If given, a constant vertical force [N] (positive upwards) moves along the contact wire
         instead of the pantograph (the moving-load verification problem); the pantograph is then
         not integrated and its recorded signals stay zero.
+    shared
+        Matrices and operators from :func:`prepare_shared` for a case with the same
+        :func:`shared_key`; built here when omitted.
+    contact_wire_offset
+        ``(position [m], offset [m])``: a vertical offset of the contact wire's static height
+        (a geometric irregularity of the wire, or the wear offset dz of seed 000 eq 3.2). It
+        changes the contact gap and the initial equilibrium, not the matrices: the linear model
+        about the form-found configuration is kept (offsets of millimetres to centimetres).
     """
-    check_case(case)
+    if shared is None:
+        shared = prepare_shared(case)
+    else:
+        check_case(case)
+        if shared_key(case) != shared.key:
+            raise ValueError("the case does not match the shared system: its catenary, element "
+                             "length, time step or integrator differ")
     run = case.run
-    system, configuration = build_system(case)
-    coefficients = IntegratorCoefficients.from_run(run)
-    p, q = coefficients.effective_scalars(system.damping_alpha, system.damping_beta)
-    factor = cholesky(p * system.mass + q * system.stiffness)
-    coef = np.array([
-        coefficients.a0, coefficients.a1, coefficients.a2, coefficients.a3, coefficients.a4,
-        coefficients.a5, coefficients.alpha, system.damping_alpha, system.damping_beta, p, q,
-        coefficients.dt, coefficients.gamma,
-    ])
-    operator = kernels.linear_operator(factor, system.mass, coef)
+    system = shared.system
+    solver = shared.static_solver
+    if contact_wire_offset is not None:
+        offset = contact_wire_offset_at_nodes(system.mesh.node_x, *contact_wire_offset)
+        system = dataclasses.replace(system,
+                                     contact_wire_static=system.contact_wire_static + offset)
+        solver = solver.with_system(system)
+    coefficients = shared.coefficients
 
     cw_dof = np.ascontiguousarray(system.dof_of[:, [0, 1]])
     line = kernels.ContactLine(
@@ -96,15 +198,6 @@ def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
             0.0 if moving_force is None else 1.0,
         ]),
     )
-    drop = system.droppers
-    starts, ptr, values = kernels.dropper_columns(operator, drop.messenger_dof, drop.contact_dof,
-                                            COLUMN_TOLERANCE)
-    droppers = kernels.DropperOps(
-        mw_dof=drop.messenger_dof, cw_dof=drop.contact_dof, stiffness=drop.stiffness,
-        preload=drop.preload, col_start=starts, col_ptr=ptr, col_val=values,
-        params=np.array([drop.compression_ratio, 1.0 if drop.compression_ratio < 1.0 else 0.0,
-                         system.damping_beta]),
-    )
     mass_p, damping_p, stiffness_p = pantograph_matrices(case.pantograph)
     force_p = pantograph_external_force(case.pantograph, run.speed)
     s_p = coefficients.a0 * mass_p + (1 + coefficients.alpha) * (
@@ -112,7 +205,6 @@ def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
     s_p_inv = np.asarray(np.linalg.inv(s_p), dtype=np.float64)
     pantograph = kernels.PantographOps(mass_p, damping_p, stiffness_p, s_p_inv, force_p)
 
-    solver = StaticSolver(system)
     if moving_force is None:
         initial = solver.solve(run.start_position,
                                pantograph=(stiffness_p, force_p, run.contact_stiffness))
@@ -120,8 +212,9 @@ def prepare(case: Case, moving_force: float | None = None) -> PreparedRun:
         initial = solver.solve(run.start_position, force=moving_force)
         initial = StaticState(initial.displacement, np.zeros(len(case.pantograph.masses)),
                               initial.contact_force, initial.slack, initial.slack_force)
-    return PreparedRun(case, system, configuration, initial, coefficients, operator, line,
-                       droppers, pantograph, run.n_steps, moving_force)
+    return PreparedRun(case, system, shared.configuration, initial, coefficients,
+                       shared.operator, line, shared.droppers, pantograph, run.n_steps,
+                       moving_force)
 
 
 def _initial_state(prepared: PreparedRun) -> kernels.State:

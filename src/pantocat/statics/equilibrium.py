@@ -97,6 +97,19 @@ class StaticSolver:
         self.system = system
         self._factor = cholesky(system.stiffness)
 
+    def with_system(self, system: CatenarySystem) -> StaticSolver:
+        """A solver for ``system``, which must have the same stiffness matrix and droppers (only
+        its static contact-wire geometry may differ); the factor and dropper columns are shared."""
+        if system.stiffness.shape != self.system.stiffness.shape or not np.array_equal(
+                system.stiffness, self.system.stiffness):
+            raise ValueError("with_system needs the same stiffness matrix")
+        other = object.__new__(StaticSolver)
+        other.system = system
+        other._factor = self._factor
+        if "dropper_columns" in self.__dict__:
+            other.__dict__["dropper_columns"] = self.__dict__["dropper_columns"]
+        return other
+
     @cached_property
     def dropper_columns(self) -> NDArray[np.float64]:
         """K⁻¹ (e_mw - e_cw) for every dropper, shape (n_dofs, n_droppers)."""
