@@ -227,7 +227,6 @@ class Workspace(NamedTuple):
     """Scratch arrays reused by every step."""
 
     rhs: NDArray[np.float64]
-    u_next: NDArray[np.float64]  # (n,) y / q of the Newmark predictor (see run_steps)
     source: NDArray[np.float64]  # (n,) zeros, holds a unit load while a column is computed
     node_cols: NDArray[np.float64]  # (2, 2, n) S⁻¹ e for (slot, w/theta) of two cached nodes
     node_win: NDArray[np.int64]  # (2, 2, 2) windows [lo, hi) of node_cols
@@ -738,6 +737,13 @@ def _solve_small(a: NDArray[np.float64], b: NDArray[np.float64], m: int) -> None
         b[r] = s / a[r, r]
 
 
+@njit(cache=True, inline="always")
+def _y_over_q(u: NDArray[np.float64], v: NDArray[np.float64], a: NDArray[np.float64], i: int,
+              y_u: float, y_v: float, y_a: float, inv_q: float) -> float:
+    """y / q of the predictor at DOF i, y = y_u u + y_v v + y_a a (see the module docstring)."""
+    return (y_u * u[i] + y_v * v[i] + y_a * a[i]) * inv_q
+
+
 @njit(cache=True)
 def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: PantographOps,
               state: State, work: Workspace, rec: Recorder, k_begin: int, k_end: int) -> None:
@@ -767,7 +773,7 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
     counters = rec.counters
     record_every = rec.record_every[0]
     u, v, a = state.u, state.v, state.a
-    rhs, u_next = work.rhs, work.u_next
+    rhs = work.rhs
     shape = np.zeros(4)
     dofs = np.zeros(4, dtype=np.int64)
     prev_dofs = np.zeros(4, dtype=np.int64)
@@ -784,20 +790,19 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
     viscous_scale = 1.0 + ck * a1
     cached_element = -1
 
-    # z and y / q of the first step; later steps get them from the fused update loop below
+    # z of the first step; later steps get it from the fused update loop below
     for i in range(n):
         ui, vi, ai = u[i], v[i], a[i]
         yi = y_u * ui + y_v * vi + y_a * ai
         z[i] = x_u * ui + x_v * vi + x_a * ai - p_over_q * yi
-        u_next[i] = yi * inv_q
 
     for k in range(k_begin + 1, k_end + 1):
         t = k * dt
         x = x0 + speed * t
 
         # ---- linear predictor: u_free = y / q + S⁻¹ (M z - alpha F[n]) -----------------------
-        # u_next holds y / q and rhs the S⁻¹ (...) part; u_free = u_next + rhs is never stored:
-        # the few entries the contact and droppers need are summed where they are read.
+        # rhs holds the S⁻¹ (...) part; y / q is recomputed from u, v, a where it is read
+        # (cheaper than storing it: one stream less per step) and u_free is never stored.
         mass_product(op, z, rhs)
         if alpha != 0.0:
             e_prev = state.flags[F_ELEMENT]
@@ -849,7 +854,8 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
         cw_free = 0.0
         for j in range(4):
             if dofs[j] >= 0:
-                cw_free += shape[j] * (u_next[dofs[j]] + rhs[dofs[j]])
+                cw_free += shape[j] * (_y_over_q(u, v, a, dofs[j], y_u, y_v, y_a, inv_q)
+                                       + rhs[dofs[j]])
         gap_free = ref_height + work.up_free[0] - z0 - cw_free
         # N · S⁻¹ N: compliance of the catenary at the contact point
         compliance = 0.0
@@ -869,8 +875,8 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                 win_hi = max(win_hi, node_win[slot_of[m], comp_of[m], 1])
             for d in range(n_d):
                 mw, cw = mw_dofs[d], cw_dofs[d]
-                um = u_next[mw] + rhs[mw] if mw >= 0 else 0.0
-                uc = u_next[cw] + rhs[cw] if cw >= 0 else 0.0
+                um = (_y_over_q(u, v, a, mw, y_u, y_v, y_a, inv_q) + rhs[mw]) if mw >= 0 else 0.0
+                uc = (_y_over_q(u, v, a, cw, y_u, y_v, y_a, inv_q) + rhs[cw]) if cw >= 0 else 0.0
                 k_d = drop.stiffness[d]
                 history = 0.0  # g · (a1 u[n] + a4 v[n] + a5 a[n]), u, v, a still at step n
                 if mw >= 0:
@@ -1003,9 +1009,9 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
             ptr0 = drop.col_ptr[d]
             for i in range(drop.col_ptr[d + 1] - ptr0):
                 rhs[start + i] += beta1 * c_d * drop.col_val[ptr0 + i]
-        # fused: Newmark update of u, v, a and the predictor terms (z, y / q) of the next step
+        # fused: Newmark update of u, v, a and the predictor term z of the next step
         for i in range(n):
-            u_new = u_next[i] + rhs[i]
+            u_new = (y_u * u[i] + y_v * v[i] + y_a * a[i]) * inv_q + rhs[i]
             a_new = a0 * (u_new - u[i]) - a2 * v[i] - a3 * a[i]
             v_new = v[i] + dt * ((1.0 - gamma) * a[i] + gamma * a_new)
             u[i] = u_new
@@ -1013,7 +1019,6 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
             a[i] = a_new
             yi = y_u * u_new + y_v * v_new + y_a * a_new
             z[i] = x_u * u_new + x_v * v_new + x_a * a_new - p_over_q * yi
-            u_next[i] = yi * inv_q
         for i in range(n_p if not moving_load else 0):  # no pantograph under a moving force
             up_new = work.up_free[i] - beta1 * fc * panto.s_inv[i, 0]
             ap_new = a0 * (up_new - state.up[i]) - a2 * state.vp[i] - a3 * state.ap[i]

@@ -238,7 +238,7 @@ def _workspace(prepared: PreparedRun) -> kernels.Workspace:
     n_d = prepared.droppers.mw_dof.size
     n_p = prepared.pantograph.mass.shape[0]
     return kernels.Workspace(
-        rhs=np.zeros(n), u_next=np.zeros(n), source=np.zeros(n), node_cols=np.zeros((2, 2, n)),
+        rhs=np.zeros(n), source=np.zeros(n), node_cols=np.zeros((2, 2, n)),
         node_win=np.zeros((2, 2, 2), dtype=np.int64), node_of_slot=np.full(2, -1, dtype=np.int64),
         t_corr=np.zeros(n_d), g_wc=np.zeros(n_d), active=np.zeros(n_d, dtype=np.int64),
         small_a=np.zeros((n_d + 1, n_d + 1)), small_b=np.zeros(n_d + 1), rhs_p=np.zeros(n_p),
