@@ -96,6 +96,26 @@ def _parser() -> argparse.ArgumentParser:
     el.add_argument("--overwrite", action="store_true", help="replace an existing directory")
     _common(el)
     el.set_defaults(handler=_cmd_elasticity)
+
+    batch = sub.add_parser(
+        "batch", help="run samples of a case that share its catenary matrices, on all cores",
+        description="Run samples of CASE (other speeds, pantographs, contact-wire offsets...) that "
+        "share its catenary matrices, streaming each one's statistics and signals to the output "
+        "directory as it finishes. Exit code 1 if a sample failed.")
+    batch.add_argument("case", nargs="?", default=DEFAULT_CASE,
+                       help=f"case file (TOML) or catalog case name (default: {DEFAULT_CASE})")
+    source = batch.add_mutually_exclusive_group(required=True)
+    source.add_argument("--samples", type=Path, help="samples file (TOML, schema_version = 1)")
+    source.add_argument("--speeds", help="comma-separated speeds in km/h, one sample each "
+                        "(named v250, v300, ...)")
+    batch.add_argument("-o", "--output", required=True, type=Path, help="batch directory")
+    batch.add_argument("--workers", type=int, default=None,
+                       help="worker processes (default: all cores; 1 runs in this process)")
+    batch.add_argument("--no-signals", action="store_true",
+                       help="write each sample's statistics only, not its signals (result.nc)")
+    batch.add_argument("--overwrite", action="store_true", help="replace an existing directory")
+    _common(batch)
+    batch.set_defaults(handler=_cmd_batch)
     return parser
 
 
@@ -105,10 +125,10 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
 
 @contextmanager
-def _progress(quiet: bool, description: str) -> Any:
+def _progress(quiet: bool, description: str, unit: str = "step") -> Any:
     from tqdm import tqdm
 
-    bar = tqdm(total=None, desc=description, unit="step", disable=True if quiet else None,
+    bar = tqdm(total=None, desc=description, unit=unit, disable=True if quiet else None,
                file=sys.stderr, dynamic_ncols=True, leave=False)
 
     def update(done: int, total: int) -> None:
@@ -301,6 +321,57 @@ def _cmd_elasticity(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_batch(args: argparse.Namespace) -> int:
+    from pantocat.batch import BATCH_FILE, load_samples, run_batch, speed_samples
+    from pantocat.io.case_file import load_case
+
+    if args.workers is not None and args.workers < 1:
+        raise CaseError("--workers", args.workers, "must be >= 1")
+    case = load_case(args.case)
+    try:
+        if args.samples is not None:
+            samples = load_samples(args.samples, case)
+        else:
+            samples = speed_samples(args.speeds, case)
+    except CaseErrors as exc:
+        print("error: the samples are not valid:", file=sys.stderr)
+        for err in exc.errors:
+            print(f"  {err}", file=sys.stderr)
+        return 2
+    output = Path(args.output)
+    try:
+        with _progress(args.quiet, f"batch of {len(samples)} samples", unit="sample") as progress:
+            summary = run_batch(case, samples, output, workers=args.workers,
+                                signals=not args.no_signals, overwrite=args.overwrite,
+                                progress=progress)
+    except KeyboardInterrupt:
+        record = output / BATCH_FILE
+        if record.is_file() and '"status": "interrupted"' in record.read_text(encoding="utf-8"):
+            print(f"interrupted: the samples finished so far are in {output}", file=sys.stderr)
+        else:
+            print("interrupted: nothing was written", file=sys.stderr)
+        return 130
+    if args.json:
+        print(json.dumps(summary.to_dict(), indent=2))
+    else:
+        _print_batch(summary)
+    return 0 if summary.ok else 1
+
+
+def _print_batch(summary: Any) -> None:
+    width = max(8, *(len(s.name) for s in summary.samples))
+    print(f"{'sample':<{width}} {'Fm [N]':>8} {'sigma':>8} {'max':>8} {'min':>8}  status")
+    for s in summary.samples:
+        stats = s.statistics or {}
+        cells = "".join(f" {stats[k]:8.2f}" if stats.get(k) is not None else f" {'':8}"
+                        for k in ("mean_N", "std_N", "max_N", "min_N"))
+        status = s.status if s.error is None else f"{s.status}: {s.error}"
+        print(f"{s.name:<{width}}{cells}  {status}")
+    rate = summary.samples_per_minute
+    print(f"{summary.n_samples} samples: {summary.n_ok} ok, {summary.n_failed} failed, in "
+          f"{summary.wall_s:.1f} s on {summary.workers} worker(s)"
+          + (f" ({rate:.1f} samples/min)" if rate != float("inf") else ""))
+    print(f"results written to {summary.output}")
 
 
 if __name__ == "__main__":
