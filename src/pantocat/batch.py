@@ -56,6 +56,7 @@ from numpy.typing import NDArray
 
 from pantocat import __version__
 from pantocat.dynamics.simulate import (
+    SHARED_FIELDS,
     SharedSystem,
     integrate,
     prepare,
@@ -281,14 +282,7 @@ def _check_samples(case: Case, indexed: Iterable[tuple[int, object]], label: str
 
 def _shared_fields(case: Case) -> set[str]:
     """Dotted case fields that enter :func:`shared_key` (a whole table or single fields)."""
-    fields: set[str] = set()
-    for section, content in json.loads(shared_key(case)).items():
-        names = set(getattr(type(getattr(case, section, None)), "model_fields", {}))
-        if isinstance(content, dict) and names and set(content) < names:
-            fields.update(f"{section}.{name}" for name in content)
-        else:
-            fields.add(section)
-    return fields
+    return set(SHARED_FIELDS)
 
 
 def _overlaps(path: str, shared_fields: set[str]) -> bool:

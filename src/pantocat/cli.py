@@ -157,7 +157,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
         write_dataset,
         write_json,
     )
-    from pantocat.report.plots import plot_contact_force
     from pantocat.signals.statistics import contact_force_statistics
 
     case = load_case(args.case)
@@ -170,6 +169,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         write_dataset(result, staging / RESULT_FILE)
         write_json(summary, staging / STATISTICS_FILE)
         (staging / "case.toml").write_text(dump_case(case), encoding="utf-8")
+        from pantocat.report.plots import plot_contact_force  # matplotlib: after the run
+
         plot_contact_force(result, case.statistics, stats, staging / "contact_force.png")
     if args.json:
         print(json.dumps(summary, indent=2))

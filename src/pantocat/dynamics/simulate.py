@@ -83,17 +83,24 @@ def build_system(case: Case) -> tuple[CatenarySystem, StaticConfiguration]:
     return assemble_catenary(case.catenary, mesh, configuration), configuration
 
 
+SHARED_FIELDS = ("catenary", "run.element_length", "run.time_step", "run.integrator",
+                 "run.newmark_beta", "run.newmark_gamma", "run.hht_alpha")
+"""The case fields on which :func:`shared_key` depends (the integrator's through its effective
+coefficients, so a parameter of the integrator not in use changes nothing)."""
+
+
 def shared_key(case: Case) -> str:
     """The fields that fix the catenary matrices and the time-step operator, as canonical JSON.
 
     Two cases with equal keys can share one :class:`SharedSystem`.
     """
-    run = case.run
+    co = IntegratorCoefficients.from_run(case.run)
     return json.dumps({
         "catenary": case.catenary.model_dump(mode="json"),
-        "run": {name: getattr(run, name) for name in (
-            "time_step", "element_length", "integrator", "newmark_beta", "newmark_gamma",
-            "hht_alpha")},
+        "element_length": case.run.element_length,
+        # the integrator through its effective coefficients: parameters of the integrator not
+        # in use do not matter
+        "integrator": {"dt": co.dt, "alpha": co.alpha, "beta": co.beta, "gamma": co.gamma},
     }, sort_keys=True)
 
 

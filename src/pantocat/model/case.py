@@ -117,8 +117,14 @@ def replace(case: Case, **changes: Any) -> Case:
     for path, value in changes.items():
         target = data
         *parents, leaf = path.split(".")
-        for key in parents:
+        for depth, key in enumerate(parents):
+            if not isinstance(target, dict) or key not in target:
+                where = ".".join(parents[:depth + 1])
+                raise CaseErrors([CaseError(path, value, f"a field of the case ({where!r} is not "
+                                                         "a section of it)")])
             target = target[key]
+        if not isinstance(target, dict):
+            raise CaseErrors([CaseError(path, value, "a field of the case")])
         target[leaf] = value
     from pantocat.io.case_file import validate_case_data
 

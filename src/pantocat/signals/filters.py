@@ -17,7 +17,6 @@ that filter online.
 from __future__ import annotations
 
 import numpy as np
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 
@@ -25,6 +24,8 @@ def butterworth_sos(cutoff: float, fs: float, order: int) -> NDArray[np.float64]
     """Second-order sections of a single-pass Butterworth low-pass; cutoff and fs in Hz."""
     if not 0 < cutoff < fs / 2:
         raise ValueError(f"cutoff {cutoff} Hz must be in (0, fs/2 = {fs / 2} Hz)")
+    import scipy.signal  # here, not at import: it takes most of a second and runs need it last
+
     return scipy.signal.butter(order, cutoff, btype="low", fs=fs, output="sos")
 
 
@@ -56,6 +57,8 @@ def lowpass(signal: ArrayLike, fs: float, cutoff: float = 20.0, order: int = 5,
     design = zero_phase_design_cutoff(cutoff, order, fs) if zero_phase else cutoff
     sos = butterworth_sos(design, fs, order)
     data = np.asarray(signal, dtype=float)
+    import scipy.signal
+
     if zero_phase:
         return scipy.signal.sosfiltfilt(sos, data, axis=axis)
     return scipy.signal.sosfilt(sos, data, axis=axis)

@@ -194,8 +194,10 @@ class StaticSolver:
                 f"the static equilibrium at x = {x:g} m did not converge: the set of slack "
                 f"droppers still changed after {_MAX_ITERATIONS} iterations")
         if pantograph is not None and f <= 0.0:
-            raise CaseError("pantograph.static_force", None,
-                            "the pantograph does not reach the contact wire in static equilibrium")
+            raise CaseError("pantograph.static_force", f"{f:.3g} N of static contact force",
+                            "a positive static contact force: the pantograph does not reach the "
+                            "contact wire in static equilibrium (check the static and "
+                            "aerodynamic forces and the contact-wire height)")
         slack_force = np.zeros(drop.node.size)
         slack_force[active] = c
         return StaticState(displacement=u, pantograph_displacement=up, contact_force=f,
