@@ -561,11 +561,19 @@ def _run_pool(case: Case, planned: list[PlannedSample], record: _BatchRecord, n_
                 while not broken:
                     window = 1 if suspects else n_workers
                     while (suspects or pending) and len(running) < window:
-                        item = suspects.popleft() if suspects else pending.popleft()
-                        future = pool.submit(_run_in_worker, item.case, item.sample,
-                                             record.sample_directory(item.sample.name), signals)
+                        queue = suspects if suspects else pending
+                        item = queue.popleft()
+                        try:
+                            future = pool.submit(_run_in_worker, item.case, item.sample,
+                                                 record.sample_directory(item.sample.name),
+                                                 signals)
+                        except cf.process.BrokenProcessPool:
+                            # a worker died since the last wait: the sample was not started
+                            queue.appendleft(item)
+                            broken = True
+                            break
                         running[future] = item
-                    if not running:
+                    if broken or not running:
                         break
                     done, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
                     alone = len(running) == 1
