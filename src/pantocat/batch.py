@@ -10,16 +10,19 @@ factorizations and the dropper influence columns are built once per process
 
 Every sample is checked before anything is written. The output directory then holds::
 
-    batch.json       base case, samples, started / finished times, status of every sample
+    batch.json       base case, started / finished times, status of every sample
+    samples.json     the samples as given (overrides, seeds, offsets), written once
     case.toml        the fully resolved base case
     statistics.csv   one row per finished sample (ok or failed), rewritten after each one
     samples/NAME/    statistics.json (+ result.nc with the signals), written atomically the
                      moment the sample finishes
 
 ``batch.json`` and ``statistics.csv`` are replaced atomically after every sample, so a batch that
-is killed leaves a consistent record of what finished. A sample that raises (a static
-equilibrium that fails, a diverging solution, anything) is recorded as ``failed`` with its error
-and the batch goes on.
+is interrupted (Ctrl-C, SIGTERM: status ``interrupted``) or killed outright (SIGKILL, power loss:
+status still ``running``) leaves a consistent record of what finished; a sample directory may
+exist for a sample that finished in the instant before a kill and is not yet in the record.
+A sample that raises (a static equilibrium that fails, a diverging solution, anything) is
+recorded as ``failed`` with its error and the batch goes on.
 
 :func:`run_sample` (one sample, given a shared system) is a plain top-level function that any
 executor can run; :func:`run_batch` runs it in this process (``workers=1``) or on a
@@ -40,7 +43,9 @@ import multiprocessing
 import os
 import re
 import shutil
+import signal
 import tempfile
+import threading
 import time
 import tomllib
 import traceback
@@ -79,10 +84,11 @@ from pantocat.signals.statistics import contact_force_statistics
 
 SAMPLES_SCHEMA_VERSION = 1
 BATCH_FILE = "batch.json"
+SAMPLES_FILE = "samples.json"
 CASE_FILE = "case.toml"
 TABLE_FILE = "statistics.csv"
 SAMPLES_DIR = "samples"
-MAX_OFFSET_M = 0.5
+MAX_OFFSET_M = 0.1
 """Largest contact-wire offset [m] a sample may give (the model stays linear about the
 form-found configuration: offsets of millimetres to centimetres)."""
 MAX_NAME_LENGTH = 100
@@ -90,8 +96,8 @@ STATISTIC_COLUMNS = ("mean_N", "std_N", "stat_max_N", "stat_min_N", "max_N", "mi
                      "max_uplift_support_mm", "contact_loss_pct", "simulated_s", "wall_s")
 TABLE_COLUMNS = ("name", "status", *STATISTIC_COLUMNS, "error")
 MAX_POOL_RESTARTS = 5
-"""Pools that may break (a worker process dies) in a row, without a sample finishing in
-between, before the remaining samples are given up."""
+"""Pools that may break (a worker process dies) in a row, without any sample completing in a
+worker in between, before the remaining samples are given up."""
 
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 _SAMPLE_KEYS = ("name", "set", "seed", "contact_wire_offset")
@@ -435,7 +441,9 @@ def run_sample(shared: SharedSystem, case: Case, sample: Sample, directory: Path
         summary = statistics_summary(result, stats, case)
         summary["sample"] = sample.to_dict()
         if directory is not None:
-            with atomic_directory(Path(directory)) as staging:
+            # overwrite: a retried sample may meet the output of a worker that died after
+            # writing it
+            with atomic_directory(Path(directory), overwrite=True) as staging:
                 if signals:
                     write_dataset(result, staging / RESULT_FILE)
                 write_json(summary, staging / STATISTICS_FILE)
@@ -452,11 +460,6 @@ _WORKER: dict[str, SharedSystem] = {}
 
 def _init_worker(case: Case) -> None:
     """Process-pool initializer: build the shared system of ``case`` once per worker."""
-    # Libraries that read these later (a threading layer) keep to one thread; OpenBLAS is already
-    # loaded with NumPy, but the time loop is single-threaded compiled code and the BLAS calls
-    # of the set-up are small.
-    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
-        os.environ.setdefault(name, "1")
     _WORKER["shared"] = prepare_shared(case)
 
 
@@ -506,6 +509,8 @@ def run_batch(case: Case, samples: Iterable[Sample], output: Path | str, *,
         (staging / SAMPLES_DIR).mkdir()
         (staging / CASE_FILE).write_text(dump_case(case), encoding="utf-8")
         record.write(staging)
+        _write_atomic(staging / SAMPLES_FILE, json.dumps(
+            [item.sample.to_dict() for item in planned], indent=1, allow_nan=False) + "\n")
     total = len(planned)
     done = 0
 
@@ -516,6 +521,7 @@ def run_batch(case: Case, samples: Iterable[Sample], output: Path | str, *,
         if progress is not None:
             progress(done, total)
 
+    previous_handler = _terminate_as_exit()
     try:
         if progress is not None:
             progress(0, total)
@@ -527,12 +533,34 @@ def run_batch(case: Case, samples: Iterable[Sample], output: Path | str, *,
         else:
             del shared  # the workers build their own
             _run_pool(case, planned, record, n_workers, signals, finished)
-    except BaseException:
+    except BaseException:  # Ctrl-C, SIGTERM (see _terminate_as_exit) or an error of ours
         record.close("interrupted")
         raise
+    finally:
+        if previous_handler is not None:
+            signal.signal(signal.SIGTERM, previous_handler)
     record.close("finished")
     outcomes = tuple(record.outcomes[item.index] for item in planned)
     return BatchSummary(output, outcomes, time.perf_counter() - start, n_workers)
+
+
+def _terminate_as_exit() -> Any:
+    """Make SIGTERM raise SystemExit (so the record says ``interrupted``); return the previous
+    handler, or None where signals cannot be set (not the main thread)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum: int, frame: object) -> None:
+        raise SystemExit(128 + signum)
+
+    return signal.signal(signal.SIGTERM, handler)
+
+
+def _thread_limits() -> None:
+    """One thread per worker for the libraries that read these when they load: the workers are
+    spawned, so they inherit this process's environment before importing anything."""
+    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
 
 
 def _run_pool(case: Case, planned: list[PlannedSample], record: _BatchRecord, n_workers: int,
@@ -546,6 +574,7 @@ def _run_pool(case: Case, planned: list[PlannedSample], record: _BatchRecord, n_
     pending = deque(planned)
     suspects: deque[PlannedSample] = deque()  # were running when a worker died
     context = multiprocessing.get_context("spawn")
+    _thread_limits()
     broken_in_a_row = 0
     while pending or suspects:
         if broken_in_a_row >= MAX_POOL_RESTARTS:
@@ -581,6 +610,7 @@ def _run_pool(case: Case, planned: list[PlannedSample], record: _BatchRecord, n_
                         item = running.pop(future)
                         try:
                             outcome = future.result()
+                            broken_in_a_row = 0  # a sample completed in a worker
                         except cf.process.BrokenProcessPool:
                             broken = True
                             if not alone:
@@ -592,11 +622,10 @@ def _run_pool(case: Case, planned: list[PlannedSample], record: _BatchRecord, n_
                         except Exception as exc:  # e.g. a sample that cannot be sent to a worker
                             outcome = _failed(item.sample.name, f"{type(exc).__name__}: {exc}",
                                               traceback.format_exc())
-                        if outcome.status == "ok":
-                            broken_in_a_row = 0
                         finished(item, outcome)
                 # a broken pool fails the rest of its running samples at once
-                for future, item in running.items():
+                while running:
+                    future, item = running.popitem()
                     cf.wait([future])
                     if future.exception() is None:
                         finished(item, future.result())
@@ -635,8 +664,12 @@ class _BatchRecord:
             "signals": signals,
             "counts": {"total": len(planned), "ok": 0, "failed": 0, "pending": len(planned)},
             "case_toml": dump_case(case),
-            "samples": [{**item.sample.to_dict(), "status": "pending", "error": None,
-                         "elapsed_s": None} for item in planned],
+            # the samples' offsets are in samples.json: this file is rewritten after each sample
+            "samples": [{"name": item.sample.name, "set": dict(item.sample.overrides),
+                         "seed": item.sample.seed,
+                         "contact_wire_offset": item.sample.contact_wire_offset is not None,
+                         "status": "pending", "error": None, "elapsed_s": None}
+                        for item in planned],
         }
         self._slot = {item.index: k for k, item in enumerate(planned)}
 
@@ -644,6 +677,8 @@ class _BatchRecord:
         return self.output / SAMPLES_DIR / name
 
     def finish(self, index: int, outcome: SampleOutcome) -> None:
+        if index in self.outcomes:  # recorded already (an interruption while finishing)
+            return
         self.outcomes[index] = outcome
         entry = self.data["samples"][self._slot[index]]
         entry.update(status=outcome.status, error=outcome.error, elapsed_s=outcome.elapsed_s)

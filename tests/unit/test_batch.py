@@ -132,7 +132,8 @@ def _hidden(directory: Path) -> list[Path]:
 
 def test_batch_writes_its_files(batch: Finished, case: Case) -> None:
     out = batch.out
-    assert {p.name for p in out.iterdir()} == {"batch.json", "case.toml", "statistics.csv",
+    assert {p.name for p in out.iterdir()} == {"batch.json", "samples.json", "case.toml",
+                                               "statistics.csv",
                                                "samples"}
     for sample in SAMPLES:
         assert {p.name for p in (out / "samples" / sample.name).iterdir()} == {
@@ -147,8 +148,11 @@ def test_batch_writes_its_files(batch: Finished, case: Case) -> None:
     assert [s["status"] for s in record["samples"]] == ["ok"] * 3
     assert record["samples"][0]["set"] == {"run.speed_kmh": 250.0}
     assert record["samples"][2]["seed"] == 7
-    assert record["samples"][2]["contact_wire_offset"] == {"position": [60.0, 100.0, 240.0],
-                                                           "offset": [0.0, 0.01, 0.0]}
+    assert record["samples"][2]["contact_wire_offset"] is True  # the arrays: samples.json
+    given = json.loads((out / "samples.json").read_text(encoding="utf-8"))
+    assert [s["name"] for s in given] == ["v250", "v300", "wavy"]
+    assert given[2]["contact_wire_offset"] == {"position": [60.0, 100.0, 240.0],
+                                               "offset": [0.0, 0.01, 0.0]}
     assert record["case_toml"] == (out / "case.toml").read_text(encoding="utf-8")
 
 
@@ -320,7 +324,7 @@ def test_worker_functions_in_process(case: Case) -> None:
     ([Sample("a", contact_wire_offset=(np.array([0.0, 2.0]), np.zeros(3)))],
      ["samples[0].contact_wire_offset.offset", "one value per position"]),
     ([Sample("a", contact_wire_offset=(np.array([0.0, 2.0]), np.array([0.0, 0.6])))],
-     ["samples[0].contact_wire_offset.offset", "0.5 m"]),
+     ["samples[0].contact_wire_offset.offset", "0.1 m"]),
     ([Sample("a", contact_wire_offset=(np.array([0.0, np.inf]), np.zeros(2)))],
      ["samples[0].contact_wire_offset.position", "finite"]),
     ([], ["samples", "at least one"]),
