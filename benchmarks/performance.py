@@ -4,14 +4,16 @@
 (b) the same run on a mesh twice as coarse (0.5 m elements), the cheapest model whose
     statistics stay close to the reference (their deviation is printed beside it);
 (c) 100 and 1000 geometry-irregular samples of the EN 50318 catenary through the batch engine
-    on all cores (2 here);
+    on all cores, end to end (sample checks, worker start-up, set-up, statics, post-processing
+    and writing included; the time-stepping share is given beside it);
 (d) cost against line length (10, 20, 40 spans) and against the time step;
-(e) peak memory (resident set of the batch's processes together) during (c);
-(f) JIT compilation and cached start-up of ``pantocat run``, in fresh processes.
+(e) peak memory added by the batch (proportional set size of this process and its workers,
+    less this process's before the batch) during (c);
+(f) JIT compilation and cached start-up of a run, in fresh processes.
 
-Realtime factor = simulated seconds / time-stepping wall seconds. Each row gives the wall time,
-the realtime factor and runs per minute. Set-up and JIT are excluded from the time-stepping
-rows and reported on their own.
+Realtime factor = simulated seconds / wall seconds: time-stepping wall for (a), (b), (d) (set-up
+and JIT excluded, reported in (f)), end-to-end wall for (c). Each row gives the wall time, the
+realtime factor and runs per minute.
 
 Run: ``python benchmarks/performance.py [--samples 100 1000] [--write docs/performance.md]``
 (the 1000-sample row takes about half an hour on a 2-core laptop).
@@ -81,19 +83,22 @@ def stepping(case: object, repeat: int) -> tuple[float, float, object]:
 
 
 class PeakMemory:
-    """Peak of the summed resident set of this process and all its descendants (Linux /proc)."""
+    """Peak of the summed proportional set size of this process and all its descendants, less
+    this process's at the start (Linux /proc)."""
 
     def __init__(self, interval: float = 0.1) -> None:
         self.interval = interval
         self.peak_bytes = 0
+        self.baseline_bytes = 0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._poll, daemon=True)
 
     @staticmethod
     def _rss(pid: int) -> int:
+        """Proportional set size [bytes] (shared pages divided among the processes using them)."""
         try:
-            for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-                if line.startswith("VmRSS:"):
+            for line in Path(f"/proc/{pid}/smaps_rollup").read_text().splitlines():
+                if line.startswith("Pss:"):
                     return int(line.split()[1]) * 1024
         except (OSError, ValueError):
             pass
@@ -127,12 +132,14 @@ class PeakMemory:
             self._stop.wait(self.interval)
 
     def __enter__(self) -> PeakMemory:
+        self.baseline_bytes = self._total()
         self._thread.start()
         return self
 
     def __exit__(self, *exc: object) -> None:
         self._stop.set()
         self._thread.join()
+        self.peak_bytes -= self.baseline_bytes
 
 
 def irregular_samples(case: object, count: int, seed: int) -> list[object]:
@@ -156,11 +163,12 @@ def irregular_samples(case: object, count: int, seed: int) -> list[object]:
     points, sigmas = points[order], sigmas[order]
     keep = np.concatenate([[True], np.diff(points) > 1e-9])
     points, sigmas = points[keep], sigmas[keep]
-    rng = np.random.default_rng(seed)
     samples = []
     for i in range(count):
-        offsets = rng.normal(0.0, sigmas)
-        samples.append(Sample(name=f"s{i:04d}", contact_wire_offset=(points, offsets), seed=seed))
+        sample_seed = seed * 1_000_000 + i
+        offsets = np.random.default_rng(sample_seed).normal(0.0, sigmas)
+        samples.append(Sample(name=f"s{i:04d}", contact_wire_offset=(points, offsets),
+                              seed=sample_seed))
     return samples
 
 
@@ -174,8 +182,9 @@ def batch_row(case: object, count: int, workers: int) -> dict[str, float]:
         wall = time.perf_counter() - start
     failed = sum(1 for s in summary.samples if s.status != "ok")
     simulated = count * case.run.n_steps * case.run.time_step
+    stepping = sum(float(s.statistics["wall_s"]) for s in summary.samples if s.statistics)
     return {"wall": wall, "simulated": simulated, "peak_gb": memory.peak_bytes / 1e9,
-            "failed": failed}
+            "failed": failed, "stepping_share": stepping / (wall * workers)}
 
 
 def startup_rows(case_name: str) -> dict[str, dict[str, float]]:
@@ -185,9 +194,12 @@ def startup_rows(case_name: str) -> dict[str, dict[str, float]]:
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, NUMBA_CACHE_DIR=str(Path(tmp) / "numba-cache"))
         for label in ("cold", "warm"):
+            start = time.perf_counter()
             done = subprocess.run([sys.executable, str(probe), case_name], env=env,
                                   capture_output=True, text=True, check=True)
             out[label] = json.loads(done.stdout.strip().splitlines()[-1])
+            # the probe exits right after its first step is compiled or loaded
+            out[label]["process_s"] = time.perf_counter() - start
     return out
 
 
@@ -228,9 +240,11 @@ def main() -> str:
     for count in args.samples:
         batch[count] = batch_row(base, count, args.workers)
         r = batch[count]
-        add("(c)", f"{count} geometry-irregular samples, {args.workers} processes", r["wall"],
-            r["simulated"], count, f"{r['failed']:.0f} failed; peak memory (e) "
-            f"{r['peak_gb']:.2f} GB")
+        add("(c)", f"{count} geometry-irregular samples, {args.workers} processes, end to end "
+            "(statistics written, not signals)",
+            r["wall"], r["simulated"], count,
+            f"time stepping {100 * r['stepping_share']:.0f} % of the processes' time; "
+            f"{r['failed']:.0f} failed; (e) peak memory {r['peak_gb']:.2f} GB")
 
     for spans in (10, 20, 40):
         case = replace(base, **{
@@ -250,13 +264,14 @@ def main() -> str:
 
     start = startup_rows("en50318-2002")
     cold, warm = start["cold"], start["warm"]
-    rows.append(("(f)", "JIT compilation of the time loop (first run after installing)",
-                 cold["jit_s"], float("nan"), float("nan"),
-                 f"cold start to first step {cold['first_step_s']:.2f} s"))
-    rows.append(("(f)", "cached start-up: process start to first time step", warm["first_step_s"],
+    rows.append(("(f)", "JIT compilation, all kernels (first run after installing)",
+                 cold["first_step_s"] - warm["first_step_s"], float("nan"), float("nan"),
+                 f"cold process start to first step {cold['process_s']:.2f} s"))
+    rows.append(("(f)", "cached start-up: process start to first time step", warm["process_s"],
                  float("nan"), float("nan"),
-                 f"imports {warm['import_s']:.2f} s, set-up {warm['setup_s']:.2f} s, "
-                 f"cache load {warm['jit_s']:.2f} s"))
+                 f"interpreter {warm['process_s'] - warm['first_step_s']:.2f} s, imports "
+                 f"{warm['import_s']:.2f} s, set-up {warm['setup_s']:.2f} s, cache load "
+                 f"{warm['jit_s']:.2f} s"))
 
     lines = [
         "| row | what | wall [s] | realtime factor | runs per minute | note |",

@@ -1,11 +1,12 @@
 """Start-up of a run in a fresh process, phase by phase; prints one JSON object.
 
 Phases: ``import_s`` (the modules a run needs), ``setup_s`` (case, mesh, form finding, assembly,
-factorizations, influence columns, initial statics), ``jit_s`` (compilation of the time loop, or
-loading it from Numba's cache), ``first_step_s`` (time from process start to the first time
-step, interpreter start-up included as measured by ``time.perf_counter`` from its first
-statement). Run it twice with the same ``NUMBA_CACHE_DIR``: the first (cold) compiles, the second
-(warm) loads the cache. ``benchmarks/performance.py`` row (f) does exactly that.
+factorizations, influence columns, initial statics; cold, it includes compiling the set-up's
+kernels), ``jit_s`` (compilation of the time loop, or loading it from Numba's cache),
+``first_step_s`` (from this script's first statement to the first time step; the interpreter's
+own start-up comes before it, and ``benchmarks/performance.py`` times the whole process from
+outside). Run it twice with the same ``NUMBA_CACHE_DIR``: the first (cold) compiles, the second
+(warm) loads the cache; ``benchmarks/performance.py`` row (f) does exactly that.
 
 Run: ``python benchmarks/startup.py [CASE]``
 """
