@@ -151,6 +151,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from pantocat.io.case_file import dump_case, load_case
     from pantocat.io.results import (
         RESULT_FILE,
+        SENSOR_PSD_FILE,
         STATISTICS_FILE,
         atomic_directory,
         statistics_summary,
@@ -169,6 +170,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         write_dataset(result, staging / RESULT_FILE)
         write_json(summary, staging / STATISTICS_FILE)
         (staging / "case.toml").write_text(dump_case(case), encoding="utf-8")
+        if case.sensors:
+            from pantocat.signals.spectra import sensor_spectra, spectra_csv
+
+            (staging / SENSOR_PSD_FILE).write_text(spectra_csv(sensor_spectra(result)),
+                                                   encoding="utf-8")
         from pantocat.report.plots import plot_contact_force  # matplotlib: after the run
 
         plot_contact_force(result, case.statistics, stats, staging / "contact_force.png")

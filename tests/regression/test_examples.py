@@ -52,3 +52,17 @@ def test_en50318_validation_example_reproduces_the_catalog_caveat(tmp_path: Path
     # docs/validation.md is this example's output (regenerate it when the physics changes)
     committed = (Path(__file__).parents[2] / "docs" / "validation.md").read_text()
     assert page.read_text() == committed
+
+
+def test_virtual_sensors_example_runs_and_reads_the_line(tmp_path: Path) -> None:
+    module = _load("virtual_sensors")
+    summary = module.main(["--write", str(tmp_path / "run")])
+    assert list(summary) == [s["name"] for s in module.SENSORS]
+    # the contact wire at mid-span lifts more than at the steady arm and than the messenger
+    cw_mid, cw_support = summary["cw_midspan_690"], summary["cw_support_720"]
+    mw_mid = summary["mw_midspan_690"]
+    assert cw_mid["max_displacement_mm"] > cw_support["max_displacement_mm"] > 0.0
+    assert cw_mid["max_displacement_mm"] > mw_mid["max_displacement_mm"] > 0.0
+    assert (tmp_path / "run" / "sensor_psd.csv").is_file()
+    for row in summary.values():
+        assert 0.0 < float(row["main_frequency_hz"]) <= 20.0

@@ -254,6 +254,12 @@ class Recorder(NamedTuple):
     support_uplift: NDArray[np.float64]  # (n_rec, n_s)
     dropper_force: NDArray[np.float64]  # (n_rec, n_d)
     counters: NDArray[np.int64]
+    # virtual sensors: the element DOFs (w, theta at both nodes; -1 if fixed) of the sensor's
+    # wire and the Hermite shape functions at its position
+    sensor_dofs: NDArray[np.int64]  # (n_sensors, 4)
+    sensor_shape: NDArray[np.float64]  # (n_sensors, 4)
+    sensor_displacement: NDArray[np.float64]  # (n_rec, n_sensors)
+    sensor_acceleration: NDArray[np.float64]  # (n_rec, n_sensors)
 
 
 # --------------------------------------------------------------------------------------------
@@ -1084,3 +1090,14 @@ def record_sample(rec: Recorder, line: ContactLine, drop: DropperOps, state: Sta
         elastic = drop.preload[d] + drop.stiffness[d] * stretch
         force = elastic + ck * drop.stiffness[d] * rate
         rec.dropper_force[r, d] = force if force >= 0.0 else ratio * force
+    a = state.a
+    for s in range(rec.sensor_dofs.shape[0]):
+        w = 0.0
+        acc = 0.0
+        for j in range(4):
+            dof = rec.sensor_dofs[s, j]
+            if dof >= 0:
+                w += rec.sensor_shape[s, j] * u[dof]
+                acc += rec.sensor_shape[s, j] * a[dof]
+        rec.sensor_displacement[r, s] = w
+        rec.sensor_acceleration[r, s] = acc

@@ -25,7 +25,8 @@ from pantocat.dynamics.pantograph import pantograph_external_force, pantograph_m
 from pantocat.errors import SimulationError
 from pantocat.fem.assembly import CatenarySystem, assemble_catenary
 from pantocat.fem.banded import cholesky
-from pantocat.fem.mesh import build_mesh
+from pantocat.fem.elements.beam_tensioned import hermite_shape_functions
+from pantocat.fem.mesh import CW_THETA, CW_W, MW_THETA, MW_W, build_mesh
 from pantocat.model.case import Case, check_case
 from pantocat.statics.equilibrium import StaticSolver, StaticState, contact_wire_element
 from pantocat.statics.form_finding import StaticConfiguration, form_find
@@ -253,11 +254,31 @@ def _workspace(prepared: PreparedRun) -> kernels.Workspace:
     )
 
 
+def sensor_elements(prepared: PreparedRun) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """DOFs (w, theta at both nodes of the element; -1 where fixed) and Hermite shape functions
+    of every virtual sensor of the case, shapes (n_sensors, 4)."""
+    system = prepared.system
+    mesh = system.mesh
+    sensors = prepared.case.sensors
+    dofs = np.full((len(sensors), 4), -1, dtype=np.int64)
+    shapes = np.zeros((len(sensors), 4))
+    for i, sensor in enumerate(sensors):
+        w_comp, theta_comp = (CW_W, CW_THETA) if sensor.wire == "contact" else (MW_W, MW_THETA)
+        e = mesh.element_at(sensor.position)
+        length = mesh.node_x[e + 1] - mesh.node_x[e]
+        xi = min(max((sensor.position - mesh.node_x[e]) / length, 0.0), 1.0)
+        shapes[i] = hermite_shape_functions(xi, length)
+        dofs[i] = [system.dof_of[e, w_comp], system.dof_of[e, theta_comp],
+                   system.dof_of[e + 1, w_comp], system.dof_of[e + 1, theta_comp]]
+    return dofs, shapes
+
+
 def _recorder(prepared: PreparedRun) -> kernels.Recorder:
     n_rec = prepared.n_steps // prepared.record_every + 1
     n_p = prepared.pantograph.mass.shape[0]
     n_s = prepared.system.support_contact_dof.size
     n_d = prepared.droppers.mw_dof.size
+    sensor_dofs, sensor_shape = sensor_elements(prepared)
     return kernels.Recorder(
         record_every=np.array([prepared.record_every], dtype=np.int64),
         support_dof=prepared.system.support_contact_dof.copy(),
@@ -265,6 +286,9 @@ def _recorder(prepared: PreparedRun) -> kernels.Recorder:
         contact_height=np.zeros(n_rec), pantograph_displacement=np.zeros((n_rec, n_p)),
         pantograph_acceleration=np.zeros((n_rec, n_p)), support_uplift=np.zeros((n_rec, n_s)),
         dropper_force=np.zeros((n_rec, n_d)), counters=np.zeros(6, dtype=np.int64),
+        sensor_dofs=sensor_dofs, sensor_shape=sensor_shape,
+        sensor_displacement=np.zeros((n_rec, sensor_dofs.shape[0])),
+        sensor_acceleration=np.zeros((n_rec, sensor_dofs.shape[0])),
     )
 
 
@@ -329,6 +353,11 @@ def to_dataset(prepared: PreparedRun, rec: kernels.Recorder, wall_s: float) -> x
                 "units": "m", "long_name": "contact-wire uplift at the steady arm"}),
             "dropper_force": (("time", "dropper"), rec.dropper_force.astype(np.float32), {
                 "units": "N", "long_name": "dropper tension"}),
+            "sensor_displacement": (("time", "sensor"), rec.sensor_displacement, {
+                "units": "m", "long_name": "wire displacement at the virtual sensor (from the "
+                "form-found static configuration, positive upwards)"}),
+            "sensor_acceleration": (("time", "sensor"), rec.sensor_acceleration, {
+                "units": "m/s^2", "long_name": "wire acceleration at the virtual sensor"}),
         },
         coords={
             "time": ("time", rec.time, {"units": "s"}),
@@ -336,6 +365,11 @@ def to_dataset(prepared: PreparedRun, rec: kernels.Recorder, wall_s: float) -> x
                      {"long_name": "pantograph mass index, 0 = head"}),
             "support_position": ("support", mesh.support_x, {"units": "m"}),
             "dropper_position": ("dropper", mesh.dropper_x, {"units": "m"}),
+            "sensor": ("sensor", np.array([s.name for s in prepared.case.sensors], dtype=str)),
+            "sensor_position": ("sensor", np.array([s.position for s in prepared.case.sensors],
+                                                   dtype=float), {"units": "m"}),
+            "sensor_wire": ("sensor", np.array([s.wire for s in prepared.case.sensors],
+                                               dtype=str)),
         },
         attrs={
             "title": prepared.case.title or "pantocat simulation",

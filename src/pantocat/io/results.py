@@ -8,6 +8,7 @@ A result directory holds::
     statistics.json    standard statistics plus simulated_s, wall_s and solver counters
     contact_force.png  contact force against position
     case.toml          the fully resolved case
+    sensor_psd.csv     PSDs of the virtual sensors' displacement and acceleration (if any)
 """
 
 from __future__ import annotations
@@ -24,10 +25,12 @@ import xarray as xr
 
 from pantocat.errors import CaseError, ResultFileError
 from pantocat.model.case import Case
+from pantocat.signals.spectra import sensor_summary
 from pantocat.signals.statistics import ContactForceStatistics
 
 RESULT_FILE = "result.nc"
 STATISTICS_FILE = "statistics.json"
+SENSOR_PSD_FILE = "sensor_psd.csv"
 NETCDF_ENGINE: Final = "h5netcdf"
 
 
@@ -112,6 +115,7 @@ def statistics_summary(result: xr.Dataset, stats: ContactForceStatistics,
                    "element_length_m": case.run.element_length, **counters},
         "speed_kmh": case.run.speed_kmh,
         "pantocat_version": attrs["pantocat_version"],
+        **({"sensors": sensor_summary(result)} if case.sensors else {}),
     }
 
 

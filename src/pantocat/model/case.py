@@ -96,6 +96,18 @@ class StatisticsSettings(FrozenModel):
     )
 
 
+class Sensor(FrozenModel):
+    """A virtual sensor: vertical displacement and acceleration of one wire at a fixed position
+    along the line, like the field accelerometers of seed 001 §3.1."""
+
+    name: str = quantity(unit="-", description="Name of the sensor, unique in the case (letters, "
+                         "digits, '-', '_', '.').", min_length=1, max_length=64,
+                         pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+    position: float = quantity(unit="m", description="Position along the line.", ge=0)
+    wire: Literal["contact", "messenger"] = quantity(
+        "contact", unit="-", description="The wire the sensor is on.")
+
+
 class Case(FrozenModel):
     """A complete, validated simulation case."""
 
@@ -106,6 +118,9 @@ class Case(FrozenModel):
     pantograph: Pantograph = quantity(unit="-", description="The pantograph.")
     run: RunSettings = quantity(unit="-", description="Run and discretization settings.")
     statistics: StatisticsSettings = quantity(unit="-", description="Post-processing settings.")
+    sensors: tuple[Sensor, ...] = quantity(
+        (), unit="-", description="Virtual sensors: displacement and acceleration recorded at "
+        "fixed positions on either wire (default: none).")
 
 
 def replace(case: Case, **changes: Any) -> Case:
@@ -205,9 +220,20 @@ def check_case(case: Case) -> None:
             "statistics.section", list(stats.section),
             f"must be at least 10 samples long ({10 * sample_length:.3g} m at this speed and "
             "sampling)"))
+    seen: dict[str, int] = {}
+    for i, sensor in enumerate(case.sensors):
+        if sensor.position > length:
+            errors.append(CaseError(f"sensors[{i}].position", sensor.position,
+                                    f"must be in [0, {length:g}] m (the line)"))
+        if sensor.name.lower() in seen:
+            errors.append(CaseError(f"sensors[{i}].name", sensor.name,
+                                    f"is already the name of sensors[{seen[sensor.name.lower()]}] "
+                                    "(names must be unique, ignoring case)"))
+        seen.setdefault(sensor.name.lower(), i)
     n_droppers = sum(len(s.dropper_positions) * s.repeat for s in cat.spans)
     n_supports = sum(s.repeat for s in cat.spans) + 1
-    record_bytes = n_samples * (12 * n_droppers + 8 * n_supports + 16 * len(panto.masses) + 40)
+    record_bytes = n_samples * (12 * n_droppers + 8 * n_supports + 16 * len(panto.masses) + 40
+                                + 16 * len(case.sensors))
     if record_bytes > MAX_RECORD_BYTES:
         errors.append(CaseError(
             "run.output_interval", run.output_interval,

@@ -1,0 +1,97 @@
+"""Power spectral densities of recorded signals (virtual sensors, contact force).
+
+Welch's method (:func:`scipy.signal.welch`): Hann-windowed segments with 50 % overlap, mean
+removed per segment, one-sided density, so that the integral of the PSD over frequency is the
+signal's variance (Parseval). This is the estimate field measurements are usually reduced to
+(seed 001 §3.1 compares measured and simulated accelerations this way).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+from numpy.typing import ArrayLike, NDArray
+
+DEFAULT_SEGMENT_S = 2.0
+"""Default Welch segment length [s]: 0.5 Hz resolution, enough segments on a pass of seconds."""
+
+
+def power_spectral_density(signal: ArrayLike, fs: float, segment_s: float = DEFAULT_SEGMENT_S,
+                           axis: int = -1) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """One-sided PSD of ``signal`` sampled at ``fs`` [Hz]: ``(frequency [Hz], psd [unit²/Hz])``.
+
+    The segment is ``segment_s`` seconds, shortened to the whole record when that is shorter.
+    """
+    import scipy.signal  # here, not at import: it takes most of a second
+
+    data = np.asarray(signal, dtype=float)
+    if not fs > 0:
+        raise ValueError(f"the sampling rate must be > 0 Hz, got {fs}")
+    if not segment_s > 0:
+        raise ValueError(f"the segment length must be > 0 s, got {segment_s}")
+    n = data.shape[axis]
+    if n < 8:
+        raise ValueError(f"a PSD needs at least 8 samples, got {n}")
+    nperseg = int(min(n, max(8, round(segment_s * fs))))
+    frequency, psd = scipy.signal.welch(data, fs=fs, window="hann", nperseg=nperseg,
+                                        noverlap=nperseg // 2, detrend="constant",
+                                        scaling="density", axis=axis)
+    return frequency, psd
+
+
+def sensor_spectra(result: xr.Dataset, segment_s: float = DEFAULT_SEGMENT_S) -> xr.Dataset:
+    """PSDs of the displacement and acceleration of every virtual sensor of a result.
+
+    Returns a dataset over (frequency, sensor) with ``displacement_psd`` [m²/Hz] and
+    ``acceleration_psd`` [(m/s²)²/Hz]; empty over ``sensor`` when the case has no sensors.
+    """
+    time = result["time"].values
+    fs = 1.0 / float(np.median(np.diff(time)))
+    sensors = result["sensor"].values
+    displacement = result["sensor_displacement"].values
+    acceleration = result["sensor_acceleration"].values
+    frequency, d_psd = power_spectral_density(displacement, fs, segment_s, axis=0)
+    _, a_psd = power_spectral_density(acceleration, fs, segment_s, axis=0)
+    return xr.Dataset(
+        data_vars={
+            "displacement_psd": (("frequency", "sensor"), d_psd, {"units": "m^2/Hz"}),
+            "acceleration_psd": (("frequency", "sensor"), a_psd, {"units": "(m/s^2)^2/Hz"}),
+        },
+        coords={"frequency": ("frequency", frequency, {"units": "Hz"}),
+                "sensor": ("sensor", sensors)},
+        attrs={"method": "Welch, Hann window, 50 % overlap", "segment_s": float(segment_s)},
+    )
+
+
+def sensor_summary(result: xr.Dataset) -> dict[str, dict[str, float | str]]:
+    """Per sensor: position, wire, displacement range [mm] and acceleration RMS and peak [m/s²]
+    over the whole record (the entry ``sensors`` of statistics.json)."""
+    out: dict[str, dict[str, float | str]] = {}
+    if "sensor" not in result.coords:
+        return out
+    for i, name in enumerate(result["sensor"].values):
+        w = result["sensor_displacement"].values[:, i]
+        a = result["sensor_acceleration"].values[:, i]
+        out[str(name)] = {
+            "position_m": float(result["sensor_position"].values[i]),
+            "wire": str(result["sensor_wire"].values[i]),
+            "max_displacement_mm": float(w.max()) * 1000.0,
+            "min_displacement_mm": float(w.min()) * 1000.0,
+            "rms_acceleration_m_s2": float(np.sqrt(np.mean((a - a.mean()) ** 2))),
+            "max_abs_acceleration_m_s2": float(np.abs(a).max()),
+        }
+    return out
+
+
+def spectra_csv(spectra: xr.Dataset) -> str:
+    """The sensor PSDs as CSV: frequency, then displacement and acceleration PSD per sensor."""
+    names = [str(n) for n in spectra["sensor"].values]
+    header = ["frequency_Hz", *(f"{n}_displacement_m2_per_Hz" for n in names),
+              *(f"{n}_acceleration_m2_s4_per_Hz" for n in names)]
+    lines = [",".join(header)]
+    d = spectra["displacement_psd"].values
+    a = spectra["acceleration_psd"].values
+    for k, f in enumerate(spectra["frequency"].values):
+        cells = [repr(float(f)), *(repr(float(x)) for x in d[k]), *(repr(float(x)) for x in a[k])]
+        lines.append(",".join(cells))
+    return "\n".join(lines) + "\n"
