@@ -39,16 +39,18 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float | str]]:
     args = parser.parse_args(argv)
     case = sensor_case()
     if args.write is not None:
-        import tomli_w
-
         from pantocat.cli import main as cli
+        from pantocat.io.case_file import dump_case
 
         path = args.write.with_suffix(".toml")
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(tomli_w.dumps(case.model_dump(mode="json")), encoding="utf-8")
+        path.write_text(dump_case(case), encoding="utf-8")
         cli(["run", str(path), "-o", str(args.write), "--overwrite", "--quiet"])
     result = simulate(case)
     summary = sensor_summary(result)
+    support = int(np.argmin(np.abs(result["support_position"].values - SENSORS[0]["position"])))
+    summary[SENSORS[0]["name"]]["support_uplift_max_mm"] = float(
+        result["support_uplift"].values[:, support].max()) * 1000.0
     spectra = sensor_spectra(result)
     band = spectra["frequency"].values <= 20.0
     print("| sensor | wire | position [m] | displacement [mm] | acc. RMS [m/s²] | "

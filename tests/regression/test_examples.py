@@ -58,11 +58,13 @@ def test_virtual_sensors_example_runs_and_reads_the_line(tmp_path: Path) -> None
     module = _load("virtual_sensors")
     summary = module.main(["--write", str(tmp_path / "run")])
     assert list(summary) == [s["name"] for s in module.SENSORS]
-    # the contact wire at mid-span lifts more than at the steady arm and than the messenger
     cw_mid, cw_support = summary["cw_midspan_690"], summary["cw_support_720"]
     mw_mid = summary["mw_midspan_690"]
-    assert cw_mid["max_displacement_mm"] > cw_support["max_displacement_mm"] > 0.0
+    # the sensor at the steady arm reads the support uplift of the same run
+    assert cw_support["max_displacement_mm"] == cw_support["support_uplift_max_mm"]
+    # at mid-span the contact wire lifts more than the messenger above it, and moves more sharply
     assert cw_mid["max_displacement_mm"] > mw_mid["max_displacement_mm"] > 0.0
+    assert cw_mid["max_abs_acceleration_m_s2"] > mw_mid["max_abs_acceleration_m_s2"]
     assert (tmp_path / "run" / "sensor_psd.csv").is_file()
     for row in summary.values():
         assert 0.0 < float(row["main_frequency_hz"]) <= 20.0

@@ -69,10 +69,10 @@ def result(case: Case) -> xr.Dataset:
     ([{"name": "far", "position": 241.0}], "sensors[0].position", "[0, 240] m"),
     ([{"name": "a", "position": 10.0}, {"name": "A", "position": 20.0}], "sensors[1].name",
      "unique"),
-    ([{"name": "a", "position": -1.0}], "sensors.0.position", ""),
-    ([{"name": "a", "position": 1.0, "wire": "stitch"}], "sensors.0.wire", ""),
-    ([{"name": "bad name", "position": 1.0}], "sensors.0.name", ""),
-    ([{"position": 1.0}], "sensors.0.name", ""),
+    ([{"name": "a", "position": -1.0}], "sensors[0].position", ">= 0 m"),
+    ([{"name": "a", "position": 1.0, "wire": "stitch"}], "sensors[0].wire", "contact"),
+    ([{"name": "bad name", "position": 1.0}], "sensors[0].name", ""),
+    ([{"position": 1.0}], "sensors[0].name", ""),
 ])
 def test_bad_sensors_are_errors_naming_the_field(case: Case, sensors: list[dict[str, object]],
                                                  field: str, hint: str) -> None:
