@@ -68,3 +68,14 @@ def test_virtual_sensors_example_runs_and_reads_the_line(tmp_path: Path) -> None
     assert (tmp_path / "run" / "sensor_psd.csv").is_file()
     for row in summary.values():
         assert 0.0 < float(row["main_frequency_hz"]) <= 20.0
+
+
+def test_measured_geometry_example(tmp_path: Path) -> None:
+    module = _load("measured_geometry")
+    out = module.main(["--write", str(tmp_path)])
+    assert out["forward_check_mm"] < 0.1  # seed 000 §3.1
+    assert out["max_dropper_change_mm"] > 1.0  # the survey really changes the droppers
+    # a few millimetres of wire error leave the mean force alone and raise its scatter
+    assert abs(out["surveyed_mean_N"] - out["design_mean_N"]) < 0.01 * out["design_mean_N"]
+    assert out["surveyed_std_N"] > out["design_std_N"]
+    assert (tmp_path / "survey.csv").is_file() and (tmp_path / "surveyed.toml").is_file()

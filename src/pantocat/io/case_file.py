@@ -19,12 +19,14 @@ path, the value given and the allowed range.
 
 from __future__ import annotations
 
+import math
 import tomllib
 import types
 import typing
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import tomli_w
 from pydantic import BaseModel, ValidationError
 
@@ -49,14 +51,99 @@ def load_case(source: str | Path) -> Case:
             data = tomllib.loads(path.read_text(encoding="utf-8"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise CaseError("case file", str(path), f"is not valid TOML: {exc}") from None
-    return case_from_dict(data)
+    return case_from_dict(data, base_dir=path.parent)
 
 
-def case_from_dict(data: dict[str, Any]) -> Case:
-    """Resolve catalog bases, validate every field, then check the relations between fields."""
+def case_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Case:
+    """Resolve catalog bases and data files, validate every field, then check the relations
+    between fields. Data files (a measured geometry's CSV) are found relative to ``base_dir``
+    (the case file's folder; the working directory if None)."""
     if "schema_version" not in data:
         raise CaseError("schema_version", None, "is required (schema_version = 1)")
-    return validate_case_data(resolve(data, "case", ""))
+    resolved = resolve(data, "case", "")
+    catenary = resolved.get("catenary")
+    if isinstance(catenary, dict) and isinstance(catenary.get("measured_geometry"), dict) \
+            and "file" in catenary["measured_geometry"]:
+        catenary = dict(catenary)
+        catenary["measured_geometry"] = read_measured_geometry(
+            catenary["measured_geometry"], base_dir or Path.cwd())
+        resolved["catenary"] = catenary
+    return validate_case_data(resolved)
+
+
+GEOMETRY_FIELD = "catenary.measured_geometry"
+GEOMETRY_COLUMNS = ("kp_km", "height_m", "stagger_m")
+
+
+def read_measured_geometry(table: dict[str, Any], base_dir: Path) -> dict[str, Any]:
+    """Turn ``{file, origin_km, direction}`` into the arrays of a measured geometry.
+
+    The CSV has a header row ``kp_km,height_m[,stagger_m]`` (lines starting with ``#`` are
+    comments) and one row per measurement point: kilometric point [km], contact-wire height
+    above rail [m], stagger [m]. A point's position along the line is
+    ``(kp_km - origin_km) * 1000`` m when the kilometric points increase along the line
+    (``direction = "increasing"``, the default), ``(origin_km - kp_km) * 1000`` m otherwise;
+    the rows are sorted by position.
+    """
+    allowed = {"file", "origin_km", "direction", "source"}
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise CaseError(f"{GEOMETRY_FIELD}.{unknown[0]}", table[unknown[0]],
+                        "is not known with 'file'; known: file, origin_km, direction (the "
+                        "arrays come from the file)")
+    name = table["file"]
+    if not isinstance(name, str) or not name:
+        raise CaseError(f"{GEOMETRY_FIELD}.file", name, "must be the path of a CSV file")
+    path = Path(name) if Path(name).is_absolute() else base_dir / name
+    origin = table.get("origin_km", 0.0)
+    if isinstance(origin, bool) or not isinstance(origin, int | float):
+        raise CaseError(f"{GEOMETRY_FIELD}.origin_km", origin,
+                        "must be a number [km]: the kilometric point of position 0")
+    direction = table.get("direction", "increasing")
+    if direction not in ("increasing", "decreasing"):
+        raise CaseError(f"{GEOMETRY_FIELD}.direction", direction,
+                        "must be 'increasing' or 'decreasing' (kilometric points along the line)")
+    if not path.is_file():
+        raise CaseError(f"{GEOMETRY_FIELD}.file", str(path), "must be an existing CSV file")
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CaseError(f"{GEOMETRY_FIELD}.file", str(path), f"cannot be read: {exc}") from None
+    rows = [(number, line) for number, line in enumerate(lines, start=1)
+            if line.strip() and not line.lstrip().startswith("#")]
+    if not rows:
+        raise CaseError(f"{GEOMETRY_FIELD}.file", str(path), "must hold a header and data rows")
+    header = [c.strip() for c in rows[0][1].split(",")]
+    if header not in (list(GEOMETRY_COLUMNS), list(GEOMETRY_COLUMNS[:2])):
+        raise CaseError(f"{GEOMETRY_FIELD}.file", path.name,
+                        f"must start with the header {','.join(GEOMETRY_COLUMNS)} (stagger "
+                        f"optional), not {rows[0][1].strip()!r}")
+    values: list[list[float]] = []
+    for number, line in rows[1:]:
+        cells = [c.strip() for c in line.split(",")]
+        try:
+            if len(cells) != len(header):
+                raise ValueError(f"{len(cells)} columns, the header has {len(header)}")
+            row = [float(c) for c in cells]
+            if not all(map(math.isfinite, row)):
+                raise ValueError("values must be finite")
+        except ValueError as exc:
+            raise CaseError(f"{GEOMETRY_FIELD}.file", path.name,
+                            f"line {number} ({line.strip()!r}) must be {len(header)} numbers: "
+                            f"{exc}") from None
+        values.append(row)
+    data = np.array(values, dtype=float).reshape(-1, len(header))
+    sign = 1.0 if direction == "increasing" else -1.0
+    position = sign * (data[:, 0] - float(origin)) * 1000.0
+    order = np.argsort(position, kind="stable")
+    out: dict[str, Any] = {
+        "position": [float(x) for x in position[order]],
+        "height": [float(x) for x in data[order, 1]],
+        "source": str(table.get("source", path.name)),
+    }
+    if len(header) == 3:
+        out["stagger"] = [float(x) for x in data[order, 2]]
+    return out
 
 
 def validate_case_data(resolved: dict[str, Any]) -> Case:

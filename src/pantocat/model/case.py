@@ -220,6 +220,14 @@ def check_case(case: Case) -> None:
             "statistics.section", list(stats.section),
             f"must be at least 10 samples long ({10 * sample_length:.3g} m at this speed and "
             "sampling)"))
+    geometry = cat.measured_geometry
+    if geometry is not None and not (geometry.position[0] <= 0.0
+                                     and geometry.position[-1] >= length):
+        errors.append(CaseError(
+            "catenary.measured_geometry.position",
+            [geometry.position[0], geometry.position[-1]],
+            f"must cover the whole line [0, {length:g}] m (the heights are interpolated, never "
+            "extrapolated)"))
     seen: dict[str, int] = {}
     for i, sensor in enumerate(case.sensors):
         if sensor.position > length:

@@ -133,6 +133,62 @@ class RayleighDamping(FrozenModel):
                            le=0.1)
 
 
+class MeasuredGeometry(FrozenModel):
+    """Measured contact-wire geometry along the line (seed 000 §3.1, Fig 3).
+
+    The heights, interpolated linearly at every support and dropper, replace the design heights
+    (``contact_wire_height`` and the pre-sag parabola) as the targets of form finding, which
+    finds the dropper lengths that reach them (the inverse static computation). The stagger
+    (lateral position of the wire) is kept with the geometry for the lateral contact position on
+    the pan head; the vertical-plane model does not use it otherwise. In a case file either give
+    the arrays, or ``file`` (a CSV of kilometric point [km], height [m], stagger [m]) with
+    ``origin_km`` and ``direction``, which the case-file reader turns into the arrays.
+    """
+
+    position: tuple[float, ...] = quantity(
+        unit="m", description="Measurement positions along the line, strictly increasing, "
+        "covering the whole line.", min_length=2)
+    height: tuple[float, ...] = quantity(
+        unit="m", description="Contact-wire height above rail at each position.", min_length=2)
+    stagger: tuple[float, ...] | None = quantity(
+        None, unit="m", description="Lateral position of the contact wire at each position "
+        "(default: not given).")
+    source: str = quantity("", unit="-", description="Where the data came from (free text; the "
+                           "CSV file when read from one).")
+
+    @field_validator("position")
+    @classmethod
+    def _increasing(cls, position: tuple[float, ...]) -> tuple[float, ...]:
+        if any(b <= a for a, b in pairwise(position)):
+            raise ValueError("must be strictly increasing")
+        return position
+
+    @field_validator("height")
+    @classmethod
+    def _heights(cls, height: tuple[float, ...], info: ValidationInfo) -> tuple[float, ...]:
+        position = info.data.get("position")
+        if position is not None and len(height) != len(position):
+            raise ValueError(f"must have one value per position ({len(position)}), got "
+                             f"{len(height)}")
+        if any(not 3.0 < h <= 8.0 for h in height):
+            raise ValueError("must be in (3, 8] m (heights above rail)")
+        return height
+
+    @field_validator("stagger")
+    @classmethod
+    def _staggers(cls, stagger: tuple[float, ...] | None,
+                  info: ValidationInfo) -> tuple[float, ...] | None:
+        position = info.data.get("position")
+        if stagger is None:
+            return None
+        if position is not None and len(stagger) != len(position):
+            raise ValueError(f"must have one value per position ({len(position)}), got "
+                             f"{len(stagger)}")
+        if any(abs(y) > 0.6 for y in stagger):
+            raise ValueError("must be within ±0.6 m")
+        return stagger
+
+
 class Catenary(FrozenModel):
     """A simple catenary: one contact wire hung from one messenger wire by droppers."""
 
@@ -160,6 +216,9 @@ class Catenary(FrozenModel):
         0.0, unit="m", description="Contact-wire sag at mid-span (positive downwards).", ge=-0.5,
         le=0.5,
     )
+    measured_geometry: MeasuredGeometry | None = quantity(
+        None, unit="-", description="Measured contact-wire heights (and staggers) that replace "
+        "the design heights as form-finding targets (default: the design geometry).")
     pre_sag_shape: Literal["supports", "outer_droppers"] = quantity(
         "supports",
         unit="-",

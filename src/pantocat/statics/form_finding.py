@@ -73,8 +73,20 @@ class StaticConfiguration:
     contact_wire_target: NDArray[np.float64]
 
 
+def support_heights(catenary: Catenary, mesh: LineMesh) -> NDArray[np.float64]:
+    """Contact-wire height [m] at every support: the design height, or the measured geometry."""
+    geometry = catenary.measured_geometry
+    if geometry is not None:
+        return np.interp(mesh.support_x, geometry.position, geometry.height)
+    return np.full(mesh.support_nodes.size, catenary.contact_wire_height)
+
+
 def contact_wire_targets(catenary: Catenary, mesh: LineMesh) -> NDArray[np.float64]:
-    """Design contact-wire height [m] at every dropper: support height minus the pre-sag parabola."""
+    """Contact-wire height [m] to reach at every dropper: the measured geometry interpolated
+    there (seed 000 §3.1), else the support height minus the pre-sag parabola."""
+    geometry = catenary.measured_geometry
+    if geometry is not None:
+        return np.interp(mesh.dropper_x, geometry.position, geometry.height)
     targets = np.empty(mesh.dropper_nodes.size)
     spans = catenary.expanded_spans
     span_start = np.asarray(catenary.support_positions[:-1])
@@ -115,7 +127,7 @@ def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
     droppers = catenary.droppers
     dropper_nodes, support_nodes = mesh.dropper_nodes, mesh.support_nodes
     targets = contact_wire_targets(catenary, mesh)
-    support_cw = np.full(support_nodes.size, catenary.contact_wire_height)
+    support_cw = support_heights(catenary, mesh)
     support_mw = support_cw + catenary.system_height
 
     k_cw = wire_stiffness_sparse(node_x, catenary.contact_wire)
@@ -176,7 +188,15 @@ def _check_geometry(
 ) -> None:
     errors: list[CaseError] = []
     bad_force = np.flatnonzero(force <= 0.0)
-    if bad_force.size:
+    if bad_force.size and catenary.measured_geometry is not None:
+        i = bad_force[0]
+        errors.append(CaseError(
+            "catenary.measured_geometry.height", f"{bad_force.size} dropper(s)",
+            f"the measured geometry needs droppers to push (first at x = "
+            f"{mesh.dropper_x[i]:.2f} m, force {force[i]:.1f} N); droppers can only pull: the "
+            "heights kink upwards at a dropper more than the wire's weight allows (check the "
+            "measurements or smooth them)"))
+    elif bad_force.size:
         i = bad_force[0]
         errors.append(CaseError(
             "catenary.pre_sag", catenary.pre_sag,
@@ -222,7 +242,7 @@ def static_shape(catenary: Catenary, mesh: LineMesh,
     load[mw] -= droppers.clamp_mass_messenger_wire * GRAVITY + half_weight
     support_cw = 4 * mesh.support_nodes + CW_W
     support_mw = 4 * mesh.support_nodes + MW_W
-    design_cw = catenary.contact_wire_height
+    design_cw = support_heights(catenary, mesh)
     design_mw = design_cw + catenary.system_height
     load[support_cw] += catenary.steady_arm.stiffness * design_cw + configuration.steady_arm_force
     load[support_mw] += (catenary.messenger_support.stiffness * design_mw
@@ -230,7 +250,7 @@ def static_shape(catenary: Catenary, mesh: LineMesh,
     spring_term = configuration.dropper_stiffness * configuration.dropper_length
 
     fixed = np.array([support_cw[0], support_cw[-1], support_mw[0], support_mw[-1]])
-    fixed_values = np.array([design_cw, design_cw, design_mw, design_mw])
+    fixed_values = np.array([design_cw[0], design_cw[-1], design_mw[0], design_mw[-1]])
     taut = np.ones(n_d, dtype=bool)
     for _ in range(_SLACK_ITERATIONS):
         rows, cols, k_vals, _ = full_catenary_triplets(
