@@ -97,6 +97,24 @@ def _parser() -> argparse.ArgumentParser:
     _common(el)
     el.set_defaults(handler=_cmd_elasticity)
 
+    frf = sub.add_parser(
+        "pantograph-response",
+        help="frequency response (receptance) and natural frequencies of a pantograph",
+        description="Receptance H(f) = [-w^2 M + i w C + K]^-1 of the pantograph on its base "
+        "(seed 002 eq 11): printed natural frequencies and resonance peaks at the head; with -o, "
+        "pantograph_response.csv (every mass's response to a force on the head) and a plot.")
+    frf.add_argument("pantograph", nargs="?", default=DEFAULT_CASE,
+                     help="catalog pantograph, or a case file / catalog case (its pantograph)")
+    frf.add_argument("--fmin", type=float, default=0.1, help="lowest frequency [Hz] (0.1)")
+    frf.add_argument("--fmax", type=float, default=50.0, help="highest frequency [Hz] (50)")
+    frf.add_argument("--points", type=int, default=2000,
+                     help="frequencies, log-spaced (2000)")
+    frf.add_argument("-o", "--output", type=Path, default=None,
+                     help="directory for pantograph_response.csv and .png")
+    frf.add_argument("--overwrite", action="store_true", help="replace an existing directory")
+    _common(frf)
+    frf.set_defaults(handler=_cmd_pantograph_response)
+
     batch = sub.add_parser(
         "batch", help="run samples of a case that share its catenary matrices, on all cores",
         description="Run samples of CASE (other speeds, pantographs, contact-wire offsets...) that "
@@ -325,6 +343,77 @@ def _cmd_elasticity(args: argparse.Namespace) -> int:
               f"max {summary['elasticity_max_mm_per_N']:.4f}, "
               f"min {summary['elasticity_min_mm_per_N']:.4f}, "
               f"uniformity {summary['uniformity']:.3f}")
+    return 0
+
+
+def _load_pantograph(name: str) -> Any:
+    """A catalog pantograph, or the pantograph of a case file or catalog case."""
+    from pantocat import catalog
+    from pantocat.io.case_file import load_case
+    from pantocat.model.pantograph import Pantograph
+
+    entry = catalog.entries().get(name)
+    if entry is not None and entry.kind == "pantograph":
+        return Pantograph.model_validate(entry.data)
+    return load_case(name).pantograph
+
+
+def _cmd_pantograph_response(args: argparse.Namespace) -> int:
+    import numpy as np
+    import scipy.signal
+
+    from pantocat.dynamics.pantograph import (
+        pantograph_frequency_response,
+        pantograph_natural_frequencies,
+    )
+    from pantocat.io.results import atomic_directory
+
+    if not 0 < args.fmin < args.fmax <= 1000:
+        raise CaseError("--fmin/--fmax", [args.fmin, args.fmax],
+                        "must satisfy 0 < fmin < fmax <= 1000 Hz")
+    if not 10 <= args.points <= 100_000:
+        raise CaseError("--points", args.points, "must be in [10, 100000]")
+    pantograph = _load_pantograph(args.pantograph)
+    frequency = np.geomspace(args.fmin, args.fmax, args.points)
+    response = pantograph_frequency_response(pantograph, frequency)
+    head = np.abs(response[:, 0, 0])
+    peaks, _ = scipy.signal.find_peaks(head)
+    natural = pantograph_natural_frequencies(pantograph)
+    summary = {
+        "pantograph": pantograph.name or args.pantograph,
+        "natural_frequencies_hz": [float(f) for f in natural],
+        "head_receptance_peaks": [{"frequency_hz": float(frequency[k]),
+                                   "receptance_mm_per_N": float(head[k] * 1000.0)}
+                                  for k in peaks],
+        "head_receptance_at_fmin_mm_per_N": float(head[0] * 1000.0),
+    }
+    if args.output is not None:
+        with atomic_directory(args.output, overwrite=args.overwrite) as staging:
+            n = response.shape[1]
+            header = ["frequency_Hz"] + [f"mass{i}_{part}_m_per_N" for i in range(n)
+                                         for part in ("abs", "phase_deg")]
+            lines = [",".join(header)]
+            for k, f in enumerate(frequency):
+                cells = [repr(float(f))]
+                for i in range(n):
+                    h = response[k, i, 0]
+                    cells += [repr(float(abs(h))), repr(float(np.degrees(np.angle(h))))]
+                lines.append(",".join(cells))
+            (staging / "pantograph_response.csv").write_text("\n".join(lines) + "\n",
+                                                             encoding="utf-8")
+            from pantocat.report.plots import plot_frequency_response
+
+            plot_frequency_response(frequency, response[:, :, 0], staging /
+                                    "pantograph_response.png", f"{summary['pantograph']}: "
+                                    "response to a force on the head")
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"{summary['pantograph']}: natural frequencies on its base "
+              + ", ".join(f"{f:.2f}" for f in natural) + " Hz")
+        for peak in summary["head_receptance_peaks"]:
+            print(f"  head receptance peak {peak['receptance_mm_per_N']:.3f} mm/N at "
+                  f"{peak['frequency_hz']:.2f} Hz")
     return 0
 
 

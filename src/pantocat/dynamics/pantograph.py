@@ -35,7 +35,7 @@ def _chain(values: NDArray[np.float64], n: int) -> NDArray[np.float64]:
 
 
 def pantograph_external_force(pantograph: Pantograph, speed: float) -> NDArray[np.float64]:
-    """Constant external forces on the masses [N]: static uplift plus aerodynamic c·v².
+    """Constant external forces on the masses [N]: static uplift plus the aerodynamic uplift.
 
     Parameters
     ----------
@@ -44,5 +44,29 @@ def pantograph_external_force(pantograph: Pantograph, speed: float) -> NDArray[n
     """
     force = np.zeros(len(pantograph.masses))
     force[pantograph.force_mass_index] += pantograph.static_force
-    force[pantograph.aerodynamic.mass_index] += pantograph.aerodynamic.coefficient * speed**2
+    force[pantograph.aerodynamic.mass_index] += pantograph.aerodynamic.force(speed)
     return force
+
+
+def pantograph_frequency_response(pantograph: Pantograph, frequency: NDArray[np.float64]
+                                  ) -> NDArray[np.complex128]:
+    """Receptance matrix H(f) = [-ω² M + iω C + K]⁻¹ [m/N] of the pantograph (seed 002 eq 11).
+
+    Returns shape (len(frequency), n, n): entry [k, i, j] is the displacement of mass i per unit
+    harmonic force on mass j at ``frequency[k]`` [Hz]; [:, 0, 0] is the receptance at the head.
+    Frequencies must be > 0 when the chain has no spring to the base (then H(0) is infinite).
+    """
+    mass, damping, stiffness = pantograph_matrices(pantograph)
+    f = np.asarray(frequency, dtype=float)
+    omega = 2.0 * np.pi * f
+    dynamic = (-(omega**2)[:, None, None] * mass + 1j * omega[:, None, None] * damping
+               + stiffness).astype(np.complex128)
+    return np.asarray(np.linalg.inv(dynamic), dtype=np.complex128)
+
+
+def pantograph_natural_frequencies(pantograph: Pantograph) -> NDArray[np.float64]:
+    """Undamped natural frequencies [Hz] of the pantograph on its base, ascending."""
+    mass, _, stiffness = pantograph_matrices(pantograph)
+    scale = 1.0 / np.sqrt(np.diag(mass))
+    eigenvalues = np.linalg.eigvalsh(stiffness * scale[:, None] * scale[None, :])
+    return np.sqrt(np.clip(eigenvalues, 0.0, None)) / (2.0 * np.pi)

@@ -19,12 +19,36 @@ from pantocat.model._base import FrozenModel, quantity
 
 
 class AerodynamicForce(FrozenModel):
-    """Aerodynamic uplift F_A = coefficient · v², v the train speed in m/s (seed 001 §3)."""
+    """Aerodynamic uplift as a function of the train speed v [m/s].
+
+    Either ``coefficient`` (F_A = c v², the manufacturer's correction of seed 001 Table 3, e.g.
+    c = 0.0068 N·s²/m² for WBL85/88) or ``polynomial`` (F_A = a0 + a1 v + a2 v² + ..., for
+    measured uplift curves). The uplift law of seed 002 eq 8 (EN 50367), f_sta = 8.45e-4 V² + 100
+    with V in km/h, is a static force of 100 N with c = 8.45e-4 · 3.6² = 0.010951 N·s²/m².
+    """
 
     coefficient: float = quantity(
         0.0, unit="N·s²/m²", description="Coefficient c of F_A = c v².", ge=-1, le=1
     )
+    polynomial: tuple[float, ...] = quantity(
+        (), unit="N, N·s/m, N·s²/m², ...", description="Coefficients a0, a1, a2, ... of "
+        "F_A = sum a_k v^k (default: none; give this or 'coefficient', not both).",
+        max_length=6)
     mass_index: int = quantity(0, unit="-", description="Mass the force acts on (0 = head).", ge=0)
+
+    @model_validator(mode="after")
+    def _one_law(self) -> AerodynamicForce:
+        if self.polynomial and self.coefficient != 0.0:
+            raise ValueError("give either 'coefficient' (c v²) or 'polynomial', not both")
+        if any(abs(a) > 1e4 for a in self.polynomial):
+            raise ValueError("polynomial coefficients must be within ±1e4 (SI units, v in m/s)")
+        return self
+
+    def force(self, speed: float) -> float:
+        """F_A [N] at the train speed ``speed`` [m/s]."""
+        if self.polynomial:
+            return float(sum(a * speed**k for k, a in enumerate(self.polynomial)))
+        return self.coefficient * speed**2
 
 
 class Pantograph(FrozenModel):

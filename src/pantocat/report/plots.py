@@ -57,3 +57,20 @@ def plot_elasticity(position: np.ndarray, elasticity_mm_per_n: np.ndarray, suppo
     ax.set_title(title)
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def plot_frequency_response(frequency: np.ndarray, response: np.ndarray, path: Path,
+                            title: str = "") -> None:
+    """Magnitude [mm/N] and phase [deg] of each mass's response to a force on the head."""
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, constrained_layout=True)
+    for i in range(response.shape[1]):
+        label = "head" if i == 0 else f"mass {i}"
+        top.loglog(frequency, np.abs(response[:, i]) * 1000.0, label=label)
+        bottom.semilogx(frequency, np.degrees(np.angle(response[:, i])), label=label)
+    top.set_ylabel("receptance [mm/N]")
+    bottom.set_ylabel("phase [deg]")
+    bottom.set_xlabel("frequency [Hz]")
+    top.legend()
+    top.set_title(title)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
