@@ -421,3 +421,18 @@ def test_replace_field_error_is_a_case_error(en50318: Case) -> None:
 def test_cases_are_frozen(en50318: Case) -> None:
     with pytest.raises(pydantic.ValidationError):
         en50318.run.speed_kmh = 1.0  # type: ignore[misc]
+
+
+def test_case_file_reference_is_current() -> None:
+    """docs/case-file.md is the generator's output: every field with unit, default and range."""
+    from pathlib import Path
+
+    from pantocat.io.reference import case_file_reference
+
+    page = Path(__file__).parents[2] / "docs" / "case-file.md"
+    text = case_file_reference()
+    assert page.read_text(encoding="utf-8") == text, (
+        "regenerate: python -m pantocat.io.reference --write docs/case-file.md")
+    for field in ("| `speed_kmh` | number | km/h |", "| `position` | number | m |",
+                  "| `measured_geometry` |", "| `polynomial` |"):
+        assert field in text
