@@ -38,15 +38,18 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float | str]]:
     parser.add_argument("--write", type=Path, default=None, help="also write a run directory")
     args = parser.parse_args(argv)
     case = sensor_case()
-    if args.write is not None:
+    if args.write is not None:  # the full `pantocat run` output, read back
         from pantocat.cli import main as cli
         from pantocat.io.case_file import dump_case
+        from pantocat.io.results import RESULT_FILE, read_dataset
 
         path = args.write.with_suffix(".toml")
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(dump_case(case), encoding="utf-8")
         cli(["run", str(path), "-o", str(args.write), "--overwrite", "--quiet"])
-    result = simulate(case)
+        result = read_dataset(args.write / RESULT_FILE)
+    else:
+        result = simulate(case)
     summary = sensor_summary(result)
     support = int(np.argmin(np.abs(result["support_position"].values - SENSORS[0]["position"])))
     summary[SENSORS[0]["name"]]["support_uplift_max_mm"] = float(

@@ -73,6 +73,7 @@ from pantocat.errors import CaseError, CaseErrors, PantocatError
 from pantocat.io.case_file import dump_case
 from pantocat.io.results import (
     RESULT_FILE,
+    SENSOR_PSD_FILE,
     STATISTICS_FILE,
     atomic_directory,
     statistics_summary,
@@ -447,6 +448,11 @@ def run_sample(shared: SharedSystem, case: Case, sample: Sample, directory: Path
                 if signals:
                     write_dataset(result, staging / RESULT_FILE)
                 write_json(summary, staging / STATISTICS_FILE)
+                if case.sensors:  # as `pantocat run` does
+                    from pantocat.signals.spectra import sensor_spectra, spectra_csv
+
+                    (staging / SENSOR_PSD_FILE).write_text(spectra_csv(sensor_spectra(result)),
+                                                           encoding="utf-8")
     except Exception as exc:
         trace = None if isinstance(exc, PantocatError) else traceback.format_exc()
         message = str(exc) if isinstance(exc, PantocatError) else f"{type(exc).__name__}: {exc}"

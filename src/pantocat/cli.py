@@ -390,8 +390,9 @@ def _cmd_pantograph_response(args: argparse.Namespace) -> int:
     if args.output is not None:
         with atomic_directory(args.output, overwrite=args.overwrite) as staging:
             n = response.shape[1]
-            header = ["frequency_Hz"] + [f"mass{i}_{part}_m_per_N" for i in range(n)
-                                         for part in ("abs", "phase_deg")]
+            header = ["frequency_Hz"] + [name for i in range(n)
+                                         for name in (f"mass{i}_abs_m_per_N",
+                                                      f"mass{i}_phase_deg")]
             lines = [",".join(header)]
             for k, f in enumerate(frequency):
                 cells = [repr(float(f))]

@@ -147,7 +147,7 @@ def test_case_file_reads_its_csv_beside_it_and_runs(tmp_path: Path) -> None:
     (tmp_path / "case.toml").write_text("""schema_version = 1
 base = "en50318-2002"
 [catenary]
-measured_geometry = {file = "wire.csv"}
+measured_geometry = {file = "wire.csv", origin_km = 0.0}
 [[catenary.spans]]
 length = 60.0
 repeat = 4
@@ -180,10 +180,15 @@ section = [100.0, 150.0]
      "(3, 8] m"),
     ({"position": [0.0, 300.0], "height": [5.3, 5.3], "stagger": [0.0, 1.0]},
      "catenary.measured_geometry.stagger", "0.6 m"),
-    ({"file": "missing.csv"}, "catenary.measured_geometry.file", "existing CSV file"),
-    ({"file": "wire.csv", "direction": "up"}, "catenary.measured_geometry.direction",
-     "'increasing' or 'decreasing'"),
-    ({"file": "wire.csv", "height": [5.3]}, "catenary.measured_geometry.height", "known"),
+    ({"file": "missing.csv", "origin_km": 0.0}, "catenary.measured_geometry.file",
+     "existing CSV file"),
+    ({"file": "wire.csv", "origin_km": 0.0, "direction": "up"},
+     "catenary.measured_geometry.direction", "'increasing' or 'decreasing'"),
+    ({"file": "wire.csv", "origin_km": 0.0, "height": [5.3]},
+     "catenary.measured_geometry.height", "known"),
+    ({"file": "wire.csv"}, "catenary.measured_geometry.origin_km", "required"),
+    ({"file": "wire.csv", "origin_km": 1.0}, "catenary.measured_geometry.position",
+     "check origin_km and direction"),
 ])
 def test_bad_measured_geometry_names_the_field(tmp_path: Path, geometry: dict[str, object],
                                                field: str, hint: str) -> None:
@@ -198,13 +203,33 @@ def test_bad_measured_geometry_names_the_field(tmp_path: Path, geometry: dict[st
     ("kp,height\n0,5.3\n", "header"),
     ("kp_km,height_m\n0.0,5.3\n0.1,abc\n", "line 3"),
     ("kp_km,height_m\n0.0,5.3,0.1\n", "columns"),
+    ("kp_km,height_m\n0.0,5.3\n0.1,5.3\n0.1,5.31\n0.3,5.3\n", "lines 3 and 4"),
     ("# nothing\n", "header and data rows"),
 ])
 def test_bad_csv_names_the_line(tmp_path: Path, content: str, hint: str) -> None:
     (tmp_path / "wire.csv").write_text(content, encoding="utf-8")
     with pytest.raises(CaseError) as caught:
-        case_with({"file": "wire.csv"}, base_dir=tmp_path)
+        case_with({"file": "wire.csv", "origin_km": 0.0}, base_dir=tmp_path)
     assert hint in str(caught.value) and "catenary.measured_geometry.file" in str(caught.value)
+
+
+def test_csv_from_a_spreadsheet_is_read(tmp_path: Path) -> None:
+    """Excel's UTF-8 BOM, Windows line ends, trailing commas, and kilometric points whose km
+    arithmetic is not exact (origin 12.3 km: 12.54 - 12.3 is not 0.24 in binary)."""
+    rows = ["kp_km,height_m,", *(f"{12.3 + x / 1000.0:.4f},5.3," for x in np.arange(0, 241, 10))]
+    (tmp_path / "wire.csv").write_bytes(("\ufeff" + "\r\n".join(rows) + "\r\n").encode())
+    case = case_with({"file": "wire.csv", "origin_km": 12.3}, base_dir=tmp_path)
+    geometry = case.catenary.measured_geometry
+    assert geometry is not None and geometry.position[-1] == 240.0 and geometry.stagger is None
+
+
+def test_aerodynamic_law_beyond_1000_n_is_refused() -> None:
+    data = base_data()
+    data["pantograph"] = {"aerodynamic": {"polynomial": [0.0, 0.0, 5.0]}}
+    with pytest.raises(CaseErrors) as caught:
+        case_from_dict(data)
+    assert "pantograph.aerodynamic.polynomial" in str(caught.value)
+    assert "1000 N" in str(caught.value)
 
 
 def test_cli_bad_geometry_exit_2_nothing_written(tmp_path: Path,
@@ -212,7 +237,7 @@ def test_cli_bad_geometry_exit_2_nothing_written(tmp_path: Path,
     (tmp_path / "case.toml").write_text("""schema_version = 1
 base = "en50318-2002"
 [catenary]
-measured_geometry = {file = "nowhere.csv"}
+measured_geometry = {file = "nowhere.csv", origin_km = 0.0}
 """, encoding="utf-8")
     out = tmp_path / "out"
     assert main(["run", str(tmp_path / "case.toml"), "-o", str(out), "--quiet"]) == 2
@@ -226,7 +251,7 @@ def test_dumped_case_is_self_contained(tmp_path: Path) -> None:
 
     position, height, _ = measured_profile()
     write_csv(tmp_path / "wire.csv", position / 1000.0, height, None)
-    case = case_with({"file": "wire.csv"}, base_dir=tmp_path)
+    case = case_with({"file": "wire.csv", "origin_km": 0.0}, base_dir=tmp_path)
     (tmp_path / "wire.csv").unlink()
     again = tmp_path / "again.toml"
     again.write_text(dump_case(case), encoding="utf-8")

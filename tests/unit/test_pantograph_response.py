@@ -57,12 +57,13 @@ def test_two_mass_natural_frequencies() -> None:
 
 def test_lightly_damped_peaks_sit_at_the_natural_frequencies() -> None:
     pantograph = chain([6.0, 10.0, 15.0], [7000.0, 14000.0, 80.0], [1.0, 1.0, 1.0])
-    frequency = np.geomspace(0.5, 60.0, 20000)
+    frequency = np.geomspace(0.05, 60.0, 40000)
     head = np.abs(pantograph_frequency_response(pantograph, frequency)[:, 0, 0])
     import scipy.signal
 
     peaks, _ = scipy.signal.find_peaks(head)
     natural = pantograph_natural_frequencies(pantograph)
+    assert len(peaks) == len(natural)  # one resonance per mode: no mode lost, none invented
     for f in frequency[peaks]:
         assert np.min(np.abs(natural - f) / natural) < 0.01
 

@@ -122,8 +122,12 @@ def test_contact_wire_sensor_at_a_support_reads_the_support_uplift(result: xr.Da
 
 
 def test_acceleration_is_consistent_with_displacement(result: xr.Dataset, case: Case) -> None:
-    """Average-acceleration Newmark: the second difference of u is the 1-2-1 mean of a."""
-    dt = case.run.time_step
+    """Average-acceleration Newmark: the second difference of u is the 1-2-1 mean of a (this
+    identity holds for beta = 1/4, gamma = 1/2 with every step recorded)."""
+    run = case.run
+    assert run.integrator == "newmark" and run.newmark_beta == 0.25 and run.newmark_gamma == 0.5
+    assert run.record_every == 1
+    dt = run.time_step
     for i in range(3):
         u = result["sensor_displacement"].values[:, i]
         a = result["sensor_acceleration"].values[:, i]

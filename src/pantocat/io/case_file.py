@@ -89,13 +89,17 @@ def read_measured_geometry(table: dict[str, Any], base_dir: Path) -> dict[str, A
     unknown = sorted(set(table) - allowed)
     if unknown:
         raise CaseError(f"{GEOMETRY_FIELD}.{unknown[0]}", table[unknown[0]],
-                        "is not known with 'file'; known: file, origin_km, direction (the "
-                        "arrays come from the file)")
+                        "is not known with 'file'; known: file, origin_km, direction, source "
+                        "(the arrays come from the file)")
+    if "origin_km" not in table:
+        raise CaseError(f"{GEOMETRY_FIELD}.origin_km", None,
+                        "is required with 'file': the kilometric point [km] of position 0 (the "
+                        "first support)")
     name = table["file"]
     if not isinstance(name, str) or not name:
         raise CaseError(f"{GEOMETRY_FIELD}.file", name, "must be the path of a CSV file")
     path = Path(name) if Path(name).is_absolute() else base_dir / name
-    origin = table.get("origin_km", 0.0)
+    origin = table["origin_km"]
     if isinstance(origin, bool) or not isinstance(origin, int | float):
         raise CaseError(f"{GEOMETRY_FIELD}.origin_km", origin,
                         "must be a number [km]: the kilometric point of position 0")
@@ -106,21 +110,21 @@ def read_measured_geometry(table: dict[str, Any], base_dir: Path) -> dict[str, A
     if not path.is_file():
         raise CaseError(f"{GEOMETRY_FIELD}.file", str(path), "must be an existing CSV file")
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        lines = path.read_text(encoding="utf-8-sig").splitlines()  # -sig: Excel's BOM
     except (OSError, UnicodeDecodeError) as exc:
         raise CaseError(f"{GEOMETRY_FIELD}.file", str(path), f"cannot be read: {exc}") from None
     rows = [(number, line) for number, line in enumerate(lines, start=1)
             if line.strip() and not line.lstrip().startswith("#")]
     if not rows:
         raise CaseError(f"{GEOMETRY_FIELD}.file", str(path), "must hold a header and data rows")
-    header = [c.strip() for c in rows[0][1].split(",")]
+    header = _cells(rows[0][1])
     if header not in (list(GEOMETRY_COLUMNS), list(GEOMETRY_COLUMNS[:2])):
         raise CaseError(f"{GEOMETRY_FIELD}.file", path.name,
                         f"must start with the header {','.join(GEOMETRY_COLUMNS)} (stagger "
                         f"optional), not {rows[0][1].strip()!r}")
     values: list[list[float]] = []
     for number, line in rows[1:]:
-        cells = [c.strip() for c in line.split(",")]
+        cells = _cells(line)
         try:
             if len(cells) != len(header):
                 raise ValueError(f"{len(cells)} columns, the header has {len(header)}")
@@ -134,8 +138,16 @@ def read_measured_geometry(table: dict[str, Any], base_dir: Path) -> dict[str, A
         values.append(row)
     data = np.array(values, dtype=float).reshape(-1, len(header))
     sign = 1.0 if direction == "increasing" else -1.0
-    position = sign * (data[:, 0] - float(origin)) * 1000.0
+    # rounded to the micrometre: kilometric points in km carry binary round-off
+    position = np.round(sign * (data[:, 0] - float(origin)) * 1000.0, 6)
     order = np.argsort(position, kind="stable")
+    repeated = np.flatnonzero(np.diff(position[order]) == 0.0)
+    if repeated.size:
+        first, second = (rows[1 + int(order[repeated[0]])][0],
+                         rows[1 + int(order[repeated[0] + 1])][0])
+        raise CaseError(f"{GEOMETRY_FIELD}.file", path.name,
+                        f"lines {min(first, second)} and {max(first, second)} give the same "
+                        "kilometric point: each point once")
     out: dict[str, Any] = {
         "position": [float(x) for x in position[order]],
         "height": [float(x) for x in data[order, 1]],
@@ -201,6 +213,14 @@ def _merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
         else:
             merged[key] = value
     return merged
+
+
+def _cells(line: str) -> list[str]:
+    """Comma-separated cells of a CSV line, trimmed, without trailing empty cells."""
+    cells = [c.strip() for c in line.split(",")]
+    while len(cells) > 1 and cells[-1] == "":
+        cells.pop()
+    return cells
 
 
 def dump_case(case: Case) -> str:

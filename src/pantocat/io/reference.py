@@ -63,10 +63,14 @@ def _range(info: Any) -> str:
         for name, attr, symbol in _BOUNDS:
             if kind == name:
                 parts.append(f"{symbol} {getattr(meta, attr):g}")
+        unit = "characters" if info.annotation is str else "items"
         if kind == "MinLen" and meta.min_length > 0:
-            parts.append(f"at least {meta.min_length} items")
+            parts.append(f"at least {meta.min_length} {unit}")
         if kind == "MaxLen":
-            parts.append(f"at most {meta.max_length} items")
+            parts.append(f"at most {meta.max_length} {unit}")
+        pattern = getattr(meta, "pattern", None)
+        if isinstance(pattern, str):
+            parts.append(f"matching `{pattern}`")
     return ", ".join(parts)
 
 
@@ -100,8 +104,8 @@ def _rows(model: type[BaseModel], prefix: str, sections: list[tuple[str, str, li
         rows.append(f"| `{name}` | {_type_name(info.annotation)} | {unit} | {_default(info)} | "
                     f"{_range(info)} | {description} |")
     title = prefix or "top level"
-    sections.append((title, (model.__doc__ or "").strip().split("\n\n")[0].replace("\n", " "),
-                     rows))
+    summary = " ".join((model.__doc__ or "").strip().split("\n\n")[0].split())
+    sections.append((title, summary, rows))
     for sub, path in nested:
         _rows(sub, path, sections)
 

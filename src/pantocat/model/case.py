@@ -221,13 +221,23 @@ def check_case(case: Case) -> None:
             f"must be at least 10 samples long ({10 * sample_length:.3g} m at this speed and "
             "sampling)"))
     geometry = cat.measured_geometry
-    if geometry is not None and not (geometry.position[0] <= 0.0
-                                     and geometry.position[-1] >= length):
+    if geometry is not None and not (geometry.position[0] <= 1e-6
+                                     and geometry.position[-1] >= length - 1e-6):
+        hint = (" (read from a CSV: check origin_km and direction)" if geometry.source else "")
         errors.append(CaseError(
             "catenary.measured_geometry.position",
             [geometry.position[0], geometry.position[-1]],
             f"must cover the whole line [0, {length:g}] m (the heights are interpolated, never "
-            "extrapolated)"))
+            f"extrapolated){hint}"))
+    aero = panto.aerodynamic
+    uplift = aero.force(run.speed)
+    if abs(uplift) > 1000.0:
+        field = ("pantograph.aerodynamic.polynomial" if aero.polynomial
+                 else "pantograph.aerodynamic.coefficient")
+        errors.append(CaseError(
+            field, list(aero.polynomial) if aero.polynomial else aero.coefficient,
+            f"gives {uplift:.0f} N of aerodynamic uplift at {run.speed_kmh:g} km/h: must be "
+            "within ±1000 N (the law takes v in m/s)"))
     seen: dict[str, int] = {}
     for i, sensor in enumerate(case.sensors):
         if sensor.position > length:

@@ -147,12 +147,13 @@ class MeasuredGeometry(FrozenModel):
 
     position: tuple[float, ...] = quantity(
         unit="m", description="Measurement positions along the line, strictly increasing, "
-        "covering the whole line.", min_length=2)
+        "covering the whole line (to 1e-6 m).", min_length=2)
     height: tuple[float, ...] = quantity(
-        unit="m", description="Contact-wire height above rail at each position.", min_length=2)
+        unit="m", description="Contact-wire height above rail at each position, each in (3, 8] m.",
+        min_length=2)
     stagger: tuple[float, ...] | None = quantity(
-        None, unit="m", description="Lateral position of the contact wire at each position "
-        "(default: not given).")
+        None, unit="m", description="Lateral position of the contact wire at each position, each "
+        "within ±0.6 m (default: not given).")
     source: str = quantity("", unit="-", description="Where the data came from (free text; the "
                            "CSV file when read from one).")
 
@@ -206,7 +207,9 @@ class Catenary(FrozenModel):
         RayleighDamping(), unit="-", description="Rayleigh damping of the catenary."
     )
     contact_wire_height: float = quantity(
-        5.3, unit="m", description="Contact wire height above rail at the supports.", gt=3, le=8
+        5.3, unit="m", description="Nominal contact-wire height above rail: the design height at "
+        "the supports, and the pantograph's reference height (its springs unstretched there) "
+        "also when a measured geometry is given.", gt=3, le=8
     )
     system_height: float = quantity(
         unit="m", description="Messenger above contact wire at the supports (encumbrance).",

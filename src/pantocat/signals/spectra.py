@@ -77,7 +77,7 @@ def sensor_summary(result: xr.Dataset) -> dict[str, dict[str, float | str]]:
             "wire": str(result["sensor_wire"].values[i]),
             "max_displacement_mm": float(w.max()) * 1000.0,
             "min_displacement_mm": float(w.min()) * 1000.0,
-            "rms_acceleration_m_s2": float(np.sqrt(np.mean((a - a.mean()) ** 2))),
+            "rms_acceleration_m_s2": float(np.sqrt(np.mean(a**2))),
             "max_abs_acceleration_m_s2": float(np.abs(a).max()),
         }
     return out
