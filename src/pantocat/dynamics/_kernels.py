@@ -251,6 +251,7 @@ class Recorder(NamedTuple):
     contact_height: NDArray[np.float64]
     pantograph_displacement: NDArray[np.float64]  # (n_rec, n_p)
     pantograph_acceleration: NDArray[np.float64]
+    pantograph_velocity: NDArray[np.float64]  # (n_rec, n_p)
     support_uplift: NDArray[np.float64]  # (n_rec, n_s)
     dropper_force: NDArray[np.float64]  # (n_rec, n_d)
     counters: NDArray[np.int64]
@@ -1078,6 +1079,7 @@ def record_sample(rec: Recorder, line: ContactLine, drop: DropperOps, state: Sta
     for i in range(state.up.size):
         rec.pantograph_displacement[r, i] = state.up[i]
         rec.pantograph_acceleration[r, i] = state.ap[i]
+        rec.pantograph_velocity[r, i] = state.vp[i]
     for s in range(rec.support_dof.size):
         dof = rec.support_dof[s]
         rec.support_uplift[r, s] = u[dof] if dof >= 0 else 0.0

@@ -284,7 +284,8 @@ def _recorder(prepared: PreparedRun) -> kernels.Recorder:
         support_dof=prepared.system.support_contact_dof.copy(),
         time=np.zeros(n_rec), position=np.zeros(n_rec), contact_force=np.zeros(n_rec),
         contact_height=np.zeros(n_rec), pantograph_displacement=np.zeros((n_rec, n_p)),
-        pantograph_acceleration=np.zeros((n_rec, n_p)), support_uplift=np.zeros((n_rec, n_s)),
+        pantograph_acceleration=np.zeros((n_rec, n_p)), pantograph_velocity=np.zeros((n_rec, n_p)),
+        support_uplift=np.zeros((n_rec, n_s)),
         dropper_force=np.zeros((n_rec, n_d)), counters=np.zeros(6, dtype=np.int64),
         sensor_dofs=sensor_dofs, sensor_shape=sensor_shape,
         sensor_displacement=np.zeros((n_rec, sensor_dofs.shape[0])),
@@ -349,6 +350,8 @@ def to_dataset(prepared: PreparedRun, rec: kernels.Recorder, wall_s: float) -> x
                 "units": "m", "long_name": "pantograph mass position above nominal wire height"}),
             "pantograph_acceleration": (("time", "mass"), rec.pantograph_acceleration, {
                 "units": "m/s^2", "long_name": "pantograph mass acceleration"}),
+            "pantograph_velocity": (("time", "mass"), rec.pantograph_velocity, {
+                "units": "m/s", "long_name": "pantograph mass velocity"}),
             "support_uplift": (("time", "support"), rec.support_uplift, {
                 "units": "m", "long_name": "contact-wire uplift at the steady arm"}),
             "dropper_force": (("time", "dropper"), rec.dropper_force.astype(np.float32), {

@@ -25,6 +25,7 @@ import xarray as xr
 
 from pantocat.errors import CaseError, ResultFileError
 from pantocat.model.case import Case
+from pantocat.signals.estimates import estimate_statistics
 from pantocat.signals.spectra import sensor_summary
 from pantocat.signals.statistics import ContactForceStatistics
 
@@ -115,6 +116,11 @@ def statistics_summary(result: xr.Dataset, stats: ContactForceStatistics,
                    "element_length_m": case.run.element_length, **counters},
         "speed_kmh": case.run.speed_kmh,
         "pantocat_version": attrs["pantocat_version"],
+        "estimates": {
+            **estimate_statistics(result, case),
+            "note": "seed 001 Table 4: interface force, filtered; connector force; connector + "
+                    "EN 50317 inertia (and head external force) correction, filtered",
+        },
         **({"sensors": sensor_summary(result)} if case.sensors else {}),
     }
 
