@@ -242,7 +242,7 @@ def _check_samples(case: Case, indexed: Iterable[tuple[int, object]], label: str
                    errors: list[CaseError]) -> list[PlannedSample]:
     """:func:`check_samples` of samples at the given positions; problems go to ``errors``."""
     base_key = shared_key(case)
-    shared_fields = _shared_fields(case)
+    shared_fields = set(SHARED_FIELDS)
     base_data = case.model_dump()
     seen: dict[str, int] = {}
     planned: list[PlannedSample] = []
@@ -285,11 +285,6 @@ def _check_samples(case: Case, indexed: Iterable[tuple[int, object]], label: str
                                 seed=None if seed is None else int(seed))
             planned.append(PlannedSample(i, normalized, sample_case))
     return planned
-
-
-def _shared_fields(case: Case) -> set[str]:
-    """Dotted case fields that enter :func:`shared_key` (a whole table or single fields)."""
-    return set(SHARED_FIELDS)
 
 
 def _overlaps(path: str, shared_fields: set[str]) -> bool:

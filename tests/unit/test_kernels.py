@@ -19,7 +19,7 @@ from pantocat.dynamics import _kernels as kernels
 from pantocat.dynamics.simulate import build_system
 from pantocat.fem.assembly import CatenarySystem, wire_band_matrices
 from pantocat.fem.banded import band_matvec
-from pantocat.io.case_file import case_from_dict
+from pantocat.model.case import Case
 from pantocat.model.catenary import Wire
 
 RTOL = 1e-12
@@ -77,17 +77,9 @@ def rel_err(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
 
 
 @pytest.fixture(scope="module")
-def catenary_system() -> CatenarySystem:
+def catenary_system(three_span_case: Case) -> CatenarySystem:
     """Three EN 50318 spans: a real kd = 5 catenary with droppers."""
-    case = case_from_dict({
-        "schema_version": 1,
-        "base": "en50318-2002",
-        "catenary": {"spans": [{"length": 60.0, "repeat": 3, "dropper_positions":
-                                [5.0, 10.5, 17.0, 23.5, 30.0, 36.5, 43.0, 49.5, 55.0]}]},
-        "run": {"start_position": 0.0, "end_position": 180.0},
-        "statistics": {"section": [60.0, 120.0]},
-    })
-    system, _ = build_system(case)
+    system, _ = build_system(three_span_case)
     return system
 
 

@@ -20,7 +20,7 @@ from pantocat.dynamics import _kernels as kernels
 from pantocat.dynamics.integrators import IntegratorCoefficients
 from pantocat.dynamics.simulate import build_system
 from pantocat.fem.partitioned import CHAINS, MIN_PART_ROWS, partition, partitioned_solve
-from pantocat.io.case_file import case_from_dict
+from pantocat.model.case import Case
 
 RTOL = 1e-12
 """Relative tolerance against the LAPACK solve (round-off of a well-conditioned solve)."""
@@ -90,18 +90,10 @@ def test_partitioned_equals_lapack_property(n: int, seed: int) -> None:
 
 
 @pytest.fixture(scope="module")
-def catenary_effective_matrix() -> NDArray[np.float64]:
+def catenary_effective_matrix(three_span_case: Case) -> NDArray[np.float64]:
     """S = p M + q K of three EN 50318 spans (Newmark, dt 0.5 ms, 0.25 m elements)."""
-    case = case_from_dict({
-        "schema_version": 1,
-        "base": "en50318-2002",
-        "catenary": {"spans": [{"length": 60.0, "repeat": 3, "dropper_positions":
-                                [5.0, 10.5, 17.0, 23.5, 30.0, 36.5, 43.0, 49.5, 55.0]}]},
-        "run": {"start_position": 0.0, "end_position": 180.0},
-        "statistics": {"section": [60.0, 120.0]},
-    })
-    system, _ = build_system(case)
-    co = IntegratorCoefficients.from_run(case.run)
+    system, _ = build_system(three_span_case)
+    co = IntegratorCoefficients.from_run(three_span_case.run)
     p, q = co.effective_scalars(system.damping_alpha, system.damping_beta)
     return p * system.mass + q * system.stiffness
 

@@ -1018,7 +1018,7 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                 rhs[start + i] += beta1 * c_d * drop.col_val[ptr0 + i]
         # fused: Newmark update of u, v, a and the predictor term z of the next step
         for i in range(n):
-            u_new = (y_u * u[i] + y_v * v[i] + y_a * a[i]) * inv_q + rhs[i]
+            u_new = _y_over_q(u, v, a, i, y_u, y_v, y_a, inv_q) + rhs[i]
             a_new = a0 * (u_new - u[i]) - a2 * v[i] - a3 * a[i]
             v_new = v[i] + dt * ((1.0 - gamma) * a[i] + gamma * a_new)
             u[i] = u_new
