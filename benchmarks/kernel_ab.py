@@ -29,11 +29,11 @@ ROUNDS = 15
 
 def time_per_step(prepared: object, operator: kernels.LinearOperator) -> float:
     state, work, rec = _initial_state(prepared), _workspace(prepared), _recorder(prepared)
-    kernels.run_steps(operator, prepared.line, prepared.droppers, prepared.pantograph, state,
-                      work, rec, 0, 0)
+    kernels.run_steps(operator, prepared.line, prepared.points, prepared.droppers,
+                      prepared.pantograph, state, work, rec, 0, 0)
     start = time.perf_counter()
-    kernels.run_steps(operator, prepared.line, prepared.droppers, prepared.pantograph, state,
-                      work, rec, 0, STEPS)
+    kernels.run_steps(operator, prepared.line, prepared.points, prepared.droppers,
+                      prepared.pantograph, state, work, rec, 0, STEPS)
     return (time.perf_counter() - start) / STEPS * 1e6
 
 

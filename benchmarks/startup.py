@@ -34,9 +34,9 @@ def main() -> dict[str, float]:
     state = simulate._initial_state(prepared)
     work = simulate._workspace(prepared)
     rec = simulate._recorder(prepared)
-    kernels.record_sample(rec, prepared.line, prepared.droppers, state, 0)
-    kernels.run_steps(prepared.operator, prepared.line, prepared.droppers, prepared.pantograph,
-                      state, work, rec, 0, 0)
+    kernels.record_sample(rec, prepared.line, prepared.points, prepared.droppers, state, 0)
+    kernels.run_steps(prepared.operator, prepared.line, prepared.points, prepared.droppers,
+                      prepared.pantograph, state, work, rec, 0, 0)
     compiled = time.perf_counter()
     out = {"import_s": imported - start, "setup_s": ready - imported, "jit_s": compiled - ready,
            "first_step_s": compiled - T0}

@@ -58,6 +58,11 @@ def _parser() -> argparse.ArgumentParser:
                      help=f"case file (TOML) or catalog case name (default: {DEFAULT_CASE})")
     run.add_argument("-o", "--output", required=True, type=Path, help="result directory")
     run.add_argument("--overwrite", action="store_true", help="replace an existing directory")
+    run.add_argument("--speed", type=float, default=None, metavar="KMH",
+                     help="run at this train speed [km/h] instead of the case's")
+    run.add_argument("--pantograph", default=None, metavar="NAME",
+                     help="use this pantograph (catalog name, or a case file whose pantograph "
+                          "to take) instead of the case's")
     _common(run)
     run.set_defaults(handler=_cmd_run)
 
@@ -179,6 +184,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from pantocat.signals.statistics import contact_force_statistics
 
     case = load_case(args.case)
+    overrides: dict[str, Any] = {}
+    if args.speed is not None:
+        overrides["run.speed_kmh"] = args.speed
+    if args.pantograph is not None:
+        overrides["pantograph"] = _load_pantograph(args.pantograph).model_dump()
+    if overrides:
+        from pantocat.model.case import replace
+
+        case = replace(case, **overrides)
     output = Path(args.output)
     with atomic_directory(output, overwrite=args.overwrite) as staging:
         with _progress(args.quiet, f"simulating {case.title or args.case}") as progress:
@@ -363,6 +377,8 @@ def _cmd_pantograph_response(args: argparse.Namespace) -> int:
     import scipy.signal
 
     from pantocat.dynamics.pantograph import (
+        contact_weights,
+        pantograph_dof_names,
         pantograph_frequency_response,
         pantograph_natural_frequencies,
     )
@@ -375,8 +391,12 @@ def _cmd_pantograph_response(args: argparse.Namespace) -> int:
         raise CaseError("--points", args.points, "must be in [10, 100000]")
     pantograph = _load_pantograph(args.pantograph)
     frequency = np.geomspace(args.fmin, args.fmax, args.points)
-    response = pantograph_frequency_response(pantograph, frequency)
-    head = np.abs(response[:, 0, 0])
+    # every DOF's response to a unit force where the wire touches the (first strip's centre of
+    # the) head, and the receptance there
+    dofs, weights = contact_weights(pantograph, 0, 0.0)
+    response = pantograph_frequency_response(pantograph, frequency)[:, :, dofs] @ weights
+    head = np.abs(response[:, dofs] @ weights)
+    names = pantograph_dof_names(pantograph)
     peaks, _ = scipy.signal.find_peaks(head)
     natural = pantograph_natural_frequencies(pantograph)
     summary = {
@@ -390,21 +410,21 @@ def _cmd_pantograph_response(args: argparse.Namespace) -> int:
     if args.output is not None:
         with atomic_directory(args.output, overwrite=args.overwrite) as staging:
             n = response.shape[1]
-            header = ["frequency_Hz"] + [name for i in range(n)
-                                         for name in (f"mass{i}_abs_m_per_N",
-                                                      f"mass{i}_phase_deg")]
+            header = ["frequency_Hz"] + [column for name in names
+                                         for column in (f"{name.replace(' ', '_')}_abs_m_per_N",
+                                                        f"{name.replace(' ', '_')}_phase_deg")]
             lines = [",".join(header)]
             for k, f in enumerate(frequency):
                 cells = [repr(float(f))]
                 for i in range(n):
-                    h = response[k, i, 0]
+                    h = response[k, i]
                     cells += [repr(float(abs(h))), repr(float(np.degrees(np.angle(h))))]
                 lines.append(",".join(cells))
             (staging / "pantograph_response.csv").write_text("\n".join(lines) + "\n",
                                                              encoding="utf-8")
             from pantocat.report.plots import plot_frequency_response
 
-            plot_frequency_response(frequency, response[:, :, 0], staging /
+            plot_frequency_response(frequency, response, names, staging /
                                     "pantograph_response.png", f"{summary['pantograph']}: "
                                     "response to a force on the head")
     if args.json:

@@ -79,3 +79,39 @@ def test_measured_geometry_example(tmp_path: Path) -> None:
     assert abs(out["surveyed_mean_N"] - out["design_mean_N"]) < 0.01 * out["design_mean_N"]
     assert out["surveyed_std_N"] > out["design_std_N"]
     assert (tmp_path / "survey.csv").is_file() and (tmp_path / "surveyed.toml").is_file()
+
+
+def test_fokstua_example_reproduces_the_trends_of_seed_001_table_4(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    module = _load("fokstua_table4")
+    page = tmp_path / "fokstua.md"
+    rows = module.main(["--write", str(page)])
+    assert len(rows) == 4
+    by_key = {(r["analysis"]["pantograph"], r["analysis"]["speed_kmh"]): r for r in rows}
+    for row in rows:
+        ref, ours = row["analysis"], row["estimates"]
+        for name in module.ESTIMATES:
+            # the means follow from the static and aerodynamic forces: within 0.5 % of Table 4
+            assert ours[name]["mean_N"] == pytest.approx(ref[name][0], rel=5e-3), (ref, name)
+        raw, filtered = ours["interface"], ours["interface_filtered"]
+        # filtering lowers sigma and the maximum and raises the minimum (seed 001 §4.3.2)
+        assert filtered["std_N"] < raw["std_N"] and filtered["max_N"] < raw["max_N"]
+        assert filtered["min_N"] > raw["min_N"]
+        # the connector force is the smoothest estimate, as in every analysis of Table 4
+        assert ours["connector"]["std_N"] < filtered["std_N"]
+        # the inertia correction gives back the interface force (HHT shifts it slightly; seed
+        # 001's sigma is 0.8-1.8 % larger than its interface force's)
+        inertia = ours["connector_inertia"]
+        assert inertia["std_N"] == pytest.approx(raw["std_N"], rel=1e-3)
+        # plausibility: sigma within a factor 1.5 of seed 001's (see docs/fokstua.md)
+        assert 1 / 1.5 < raw["std_N"] / ref["interface"][1] < 1.5
+    for pantograph in ("wbl85", "wbl88"):
+        slow, fast = by_key[(pantograph, 80.0)], by_key[(pantograph, 130.0)]
+        # the spread grows with speed, and so does the effect of the filter
+        assert fast["estimates"]["interface"]["std_N"] > slow["estimates"]["interface"]["std_N"]
+        reduction = [1 - r["estimates"]["interface_filtered"]["std_N"]
+                     / r["estimates"]["interface"]["std_N"] for r in (slow, fast)]
+        assert reduction[1] > reduction[0]
+    # docs/fokstua.md is this example's output (regenerate it when the physics changes)
+    committed = (Path(__file__).parents[2] / "docs" / "fokstua.md").read_text()
+    assert page.read_text() == committed

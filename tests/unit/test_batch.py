@@ -198,7 +198,7 @@ def test_sharing_the_matrices_changes_nothing(batch: Finished, case: Case) -> No
     for key in COMPARED[:-1]:
         assert stats[key] == pytest.approx(expected[key], rel=1e-9, abs=1e-12), key
     np.testing.assert_array_equal(read_dataset(batch.out / "samples" / "wavy")["contact_force"],
-                                  rec.contact_force)
+                                  rec.contact_force[:, 0])
 
 
 def test_sample_results_carry_the_sample(batch: Finished) -> None:

@@ -81,5 +81,5 @@ def test_moving_force_of_either_sign_leaves_the_pantograph_alone() -> None:
     np.testing.assert_array_equal(down["contact_force"].values, -50.0)
     assert not down["pantograph_displacement"].values.any()
     up = simulate(case, moving_force=50.0)
-    lift = up["contact_height"].values - down["contact_height"].values
+    lift = (up["contact_height"] - down["contact_height"]).isel(contact=0).values
     assert lift.min() > 0  # an upward force lifts the wire more than a downward one

@@ -428,3 +428,28 @@ def test_elasticity_json_and_output(finished_run: Run, tmp_path: Path,
     assert values[0, 0] == 180.0
     assert values[-1, 0] == 240.0
     assert values[:, 2].mean() == pytest.approx(e_mean, rel=1e-4)
+
+
+def test_run_with_another_pantograph_and_speed(tmp_path: Path) -> None:
+    case = _write(tmp_path, SHORT_CASE)
+    out = tmp_path / "out"
+    stdout = io.StringIO()
+    with contextlib.redirect_stdout(stdout):
+        code = main(["run", str(case), "-o", str(out), "--quiet", "--json", "--speed", "130",
+                     "--pantograph", "wbl85"])
+    assert code == 0
+    stats = json.loads(stdout.getvalue())
+    assert stats["speed_kmh"] == 130.0
+    # WBL85: 55 N static + 0.0068 v² aerodynamic uplift, no spring holding the frame
+    assert stats["mean_N"] == pytest.approx(55.0 + 0.0068 * (130 / 3.6) ** 2, rel=0.01)
+    assert [s["strip"] for s in stats["strips"]] == [0, 1]
+    stored = load_case(out / "case.toml")
+    assert stored.pantograph.head is not None and stored.run.speed_kmh == 130.0
+
+
+def test_run_with_an_unknown_pantograph_exits_2(tmp_path: Path,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    case = _write(tmp_path, SHORT_CASE)
+    assert main(["run", str(case), "-o", str(tmp_path / "out"), "--pantograph", "nope"]) == 2
+    assert "nope" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

@@ -74,7 +74,7 @@ def test_cli_writes_the_response(tmp_path: Path, capsys: pytest.CaptureFixture[s
                  "--quiet"]) == 0
     assert "natural frequencies" in capsys.readouterr().out
     rows = (out / "pantograph_response.csv").read_text(encoding="utf-8").splitlines()
-    assert rows[0].startswith("frequency_Hz,mass0_abs_m_per_N") and len(rows) == 201
+    assert rows[0].startswith("frequency_Hz,mass_0_abs_m_per_N") and len(rows) == 201
     assert (out / "pantograph_response.png").stat().st_size > 0
 
 

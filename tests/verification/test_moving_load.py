@@ -79,7 +79,7 @@ def uplift_error(case: Case) -> Signals:
     x = result["position"].values
     t = result["time"].values
     static = np.array([static_contact_wire_height(system, xx) for xx in x])
-    uplift = result["contact_height"].values - static
+    uplift = result["contact_height"].isel(contact=0).values - static
     exact = moving_force_on_string(np.minimum(x, LENGTH), t, LENGTH, TENSION, MASS, SPEED, FORCE,
                                    N_MODES)
     return t, uplift, exact

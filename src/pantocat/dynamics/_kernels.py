@@ -33,9 +33,7 @@ from pantocat.fem.partitioned import CHAINS, partition
 # Indices into LinearOperator.coef
 A0, A1, A2, A3, A4, A5, ALPHA, CM, CK, P, Q, DT, GAMMA = range(13)
 # Indices into State.scalars
-S_FC, S_TIME = 0, 1
-# Indices into State.flags
-F_CONTACT, F_ELEMENT = 0, 1
+S_TIME = 0
 # Indices into Counters
 C_ITER, C_MAX_ITER, C_NONCONV, C_LOSS, C_COLUMNS, C_STEPS = range(6)
 MAX_ACTIVE_SET_ITERATIONS = 100
@@ -171,7 +169,7 @@ def _sparse_rows(mass_rows: NDArray[np.float64]
 
 
 class ContactLine(NamedTuple):
-    """Contact-wire geometry seen by the moving contact point."""
+    """Contact-wire geometry seen by the moving contact points."""
 
     node_x: NDArray[np.float64]  # (n_nodes,) [m]
     cw_dof: NDArray[np.int64]  # (n_nodes, 2) free DOF of (w, theta), -1 if fixed
@@ -179,6 +177,20 @@ class ContactLine(NamedTuple):
     # [reference height, speed, x0, contact stiffness, moving force, column tolerance,
     #  1 if a prescribed force moves along the wire instead of the pantograph else 0]
     params: NDArray[np.float64]
+
+
+class ContactPoints(NamedTuple):
+    """The P points where the pantographs touch the contact wire.
+
+    Point c is at ``x0 + speed t + offset[c]`` along the line; its vertical position on the
+    pantograph side is ``sum_j weights[k, c, j] up[dofs[c, j]]`` (dofs -1: unused). ``weights``
+    holds one row per time step k when the weights change along the line (the stagger moves the
+    point across the strips), or a single row when they are constant.
+    """
+
+    offset: NDArray[np.float64]  # (P,) [m]
+    dofs: NDArray[np.int64]  # (P, n_w)
+    weights: NDArray[np.float64]  # (n_steps + 1 or 1, P, n_w)
 
 
 class DropperOps(NamedTuple):
@@ -198,7 +210,7 @@ class DropperOps(NamedTuple):
 
 
 class PantographOps(NamedTuple):
-    """Pantograph chain matrices and the inverse of its effective matrix."""
+    """Matrices of all pantographs (block diagonal) and the inverse of their effective matrix."""
 
     mass: NDArray[np.float64]
     damping: NDArray[np.float64]
@@ -218,9 +230,11 @@ class State(NamedTuple):
     ap: NDArray[np.float64]
     slack_force: NDArray[np.float64]  # (n_d,) dropper correction forces at the current step
     slack: NDArray[np.int8]  # (n_d,) 1 where the dropper is slack
-    scalars: NDArray[np.float64]  # [contact force, time]
-    flags: NDArray[np.int64]  # [contact active, element of previous contact force]
-    prev_shape: NDArray[np.float64]  # (4,) shape functions of the previous contact point
+    scalars: NDArray[np.float64]  # [time]
+    contact_force: NDArray[np.float64]  # (P,) at the current step [N]
+    contact_active: NDArray[np.int64]  # (P,) 1 where the point touches
+    contact_element: NDArray[np.int64]  # (P,) contact-wire element of each point
+    prev_shape: NDArray[np.float64]  # (P, 4) shape functions of each point at the current step
 
 
 class Workspace(NamedTuple):
@@ -228,14 +242,15 @@ class Workspace(NamedTuple):
 
     rhs: NDArray[np.float64]
     source: NDArray[np.float64]  # (n,) zeros, holds a unit load while a column is computed
-    node_cols: NDArray[np.float64]  # (2, 2, n) S⁻¹ e for (slot, w/theta) of two cached nodes
-    node_win: NDArray[np.int64]  # (2, 2, 2) windows [lo, hi) of node_cols
-    node_of_slot: NDArray[np.int64]  # (2,) node held by each slot, -1 if none
+    # S⁻¹ e for the w and theta DOFs of cached nodes: 2 slots per contact point
+    node_cols: NDArray[np.float64]  # (2P, 2, n)
+    node_win: NDArray[np.int64]  # (2P, 2, 2) windows [lo, hi) of node_cols
+    node_of_slot: NDArray[np.int64]  # (2P,) node held by each slot, -1 if none
     t_corr: NDArray[np.float64]  # (n_d,) elastic + viscous dropper force of u_free
-    g_wc: NDArray[np.float64]  # (n_d,) (e_mw - e_cw) · S⁻¹ N for every dropper
+    g_wc: NDArray[np.float64]  # (n_d, P) (e_mw - e_cw) · S⁻¹ N_c for every dropper and point
     active: NDArray[np.int64]  # (n_d,) indices of slack droppers in the small system
-    small_a: NDArray[np.float64]  # (n_d + 1, n_d + 1)
-    small_b: NDArray[np.float64]  # (n_d + 1,)
+    small_a: NDArray[np.float64]  # (P + n_d, P + n_d)
+    small_b: NDArray[np.float64]  # (P + n_d,)
     rhs_p: NDArray[np.float64]
     up_free: NDArray[np.float64]
 
@@ -246,9 +261,9 @@ class Recorder(NamedTuple):
     record_every: NDArray[np.int64]  # (1,)
     support_dof: NDArray[np.int64]  # (n_s,) contact-wire DOF at each support (-1: anchored)
     time: NDArray[np.float64]
-    position: NDArray[np.float64]
-    contact_force: NDArray[np.float64]
-    contact_height: NDArray[np.float64]
+    position: NDArray[np.float64]  # (n_rec,) of the train's reference (leading pantograph)
+    contact_force: NDArray[np.float64]  # (n_rec, P)
+    contact_height: NDArray[np.float64]  # (n_rec, P) contact-wire height at each point
     pantograph_displacement: NDArray[np.float64]  # (n_rec, n_p)
     pantograph_acceleration: NDArray[np.float64]
     pantograph_velocity: NDArray[np.float64]  # (n_rec, n_p)
@@ -654,15 +669,29 @@ def _element_dofs(line: ContactLine, e: int, dofs: NDArray[np.int64]) -> None:
 
 
 @njit(cache=True)
-def _node_slot(op: LinearOperator, line: ContactLine, work: Workspace, node: int, keep: int,
-               counters: NDArray[np.int64]) -> int:
-    """Slot of the cache holding S⁻¹ e for the w and theta DOFs of ``node`` (computed if needed)."""
-    for s in range(2):
+def _node_slot(op: LinearOperator, line: ContactLine, work: Workspace, node: int,
+               needed: NDArray[np.int64], counters: NDArray[np.int64]) -> int:
+    """Slot of the cache holding S⁻¹ e for the w and theta DOFs of ``node`` (computed if needed).
+
+    A new column replaces one whose node is not in ``needed`` (the nodes the contact points
+    use now, -1 for none): with two slots per point one always exists.
+    """
+    n_slots = work.node_of_slot.size
+    for s in range(n_slots):
         if work.node_of_slot[s] == node:
             return s
     slot = 0
-    if work.node_of_slot[0] == keep:
-        slot = 1
+    for s in range(n_slots):
+        held = work.node_of_slot[s]
+        in_use = False
+        if held >= 0:
+            for i in range(needed.size):
+                if needed[i] == held:
+                    in_use = True
+                    break
+        if not in_use:
+            slot = s
+            break
     tol = line.params[5]
     for c in range(2):
         lo = work.node_win[slot, c, 0]
@@ -752,9 +781,16 @@ def _y_over_q(u: NDArray[np.float64], v: NDArray[np.float64], a: NDArray[np.floa
 
 
 @njit(cache=True)
-def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: PantographOps,
-              state: State, work: Workspace, rec: Recorder, k_begin: int, k_end: int) -> None:
-    """Advance the state from step k_begin to k_end (exclusive of k_begin, inclusive of k_end)."""
+def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop: DropperOps,
+              panto: PantographOps, state: State, work: Workspace, rec: Recorder, k_begin: int,
+              k_end: int) -> None:
+    """Advance the state from step k_begin to k_end (exclusive of k_begin, inclusive of k_end).
+
+    The small system of each step has one row per contact point (penalty contact, seed 002 eq
+    14, or 0 = f where the point does not touch) and one per slack dropper. Contact points
+    couple through the pantographs (w_c S_p⁻¹ w_c'ᵀ, zero between pantographs) and through the
+    catenary (N_c S⁻¹ N_c', zero where the columns' windows do not reach).
+    """
     coef = op.coef
     a0, a1, a2, a3, a4, a5 = coef[A0], coef[A1], coef[A2], coef[A3], coef[A4], coef[A5]
     alpha, cm, ck, p, q, dt, gamma = (coef[ALPHA], coef[CM], coef[CK], coef[P], coef[Q], coef[DT],
@@ -772,6 +808,9 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
     n = state.u.size
     n_p = state.up.size
     n_d = drop.mw_dof.size
+    n_c = points.offset.size
+    n_w = points.dofs.shape[1]
+    varying_weights = points.weights.shape[0] > 1
     ref_height, speed, x0, kc, prescribed = (line.params[0], line.params[1], line.params[2],
                                              line.params[3], line.params[4])
     moving_load = line.params[6] > 0.5
@@ -781,21 +820,27 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
     record_every = rec.record_every[0]
     u, v, a = state.u, state.v, state.a
     rhs = work.rhs
-    shape = np.zeros(4)
-    dofs = np.zeros(4, dtype=np.int64)
+    shape = np.zeros((n_c, 4))
+    dofs = np.zeros((n_c, 4), dtype=np.int64)
     prev_dofs = np.zeros(4, dtype=np.int64)
-    slot_of = np.zeros(4, dtype=np.int64)
+    slot_of = np.zeros((n_c, 4), dtype=np.int64)
     comp_of = np.array([0, 1, 0, 1])
+    cached_element = np.full(n_c, -1, dtype=np.int64)
+    needed = np.full(2 * n_c, -1, dtype=np.int64)
+    gap_free = np.zeros(n_c)
+    coupling = np.zeros((n_c, n_c))  # w S_p⁻¹ wᵀ + N S⁻¹ Nᵀ between contact points
+    win_lo = np.zeros(n_c, dtype=np.int64)
+    win_hi = np.zeros(n_c, dtype=np.int64)
+    touching = np.zeros(n_c, dtype=np.int64)
+    weight = np.zeros((n_c, n_w))
     z = np.empty(n)
-    h_p = panto.s_inv[0, 0]
-    fc = state.scalars[S_FC]
+    fcs = state.contact_force
     node_cols, node_win = work.node_cols, work.node_win
     col_start, col_ptr, col_val = drop.col_start, drop.col_ptr, drop.col_val
     mw_dofs, cw_dofs = drop.mw_dof, drop.cw_dof
     t_corr, g_wc = work.t_corr, work.g_wc
     # dropper force with its viscous part: k (g·u) + ck k (g·v[n+1]), v[n+1] = a1 (u - u[n]) - ...
     viscous_scale = 1.0 + ck * a1
-    cached_element = -1
 
     # z of the first step; later steps get it from the fused update loop below
     for i in range(n):
@@ -805,25 +850,29 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
 
     for k in range(k_begin + 1, k_end + 1):
         t = k * dt
-        x = x0 + speed * t
+        x_ref = x0 + speed * t
+        row_now = k if varying_weights else 0
+        row_prev = k - 1 if varying_weights else 0
 
         # ---- linear predictor: u_free = y / q + S⁻¹ (M z - alpha F[n]) -----------------------
         # rhs holds the S⁻¹ (...) part; y / q is recomputed from u, v, a where it is read
         # (cheaper than storing it: one stream less per step) and u_free is never stored.
         mass_product(op, z, rhs)
         if alpha != 0.0:
-            e_prev = state.flags[F_ELEMENT]
-            _element_dofs(line, e_prev, prev_dofs)
-            for j in range(4):
-                if prev_dofs[j] >= 0:
-                    rhs[prev_dofs[j]] -= alpha * fc * state.prev_shape[j]
+            for c in range(n_c):
+                if fcs[c] == 0.0:
+                    continue
+                _element_dofs(line, state.contact_element[c], prev_dofs)
+                for j in range(4):
+                    if prev_dofs[j] >= 0:
+                        rhs[prev_dofs[j]] -= alpha * fcs[c] * state.prev_shape[c, j]
             for d in range(n_d):
-                c = state.slack_force[d]
-                if c != 0.0:
+                c_d = state.slack_force[d]
+                if c_d != 0.0:
                     if drop.mw_dof[d] >= 0:
-                        rhs[drop.mw_dof[d]] -= alpha * c
+                        rhs[drop.mw_dof[d]] -= alpha * c_d
                     if drop.cw_dof[d] >= 0:
-                        rhs[drop.cw_dof[d]] += alpha * c
+                        rhs[drop.cw_dof[d]] += alpha * c_d
         cholesky_solve_inplace(op, rhs)
 
         # ---- pantograph predictor --------------------------------------------------------------
@@ -836,50 +885,79 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                 acc += alpha * (panto.damping[i, j] * state.vp[j] + panto.stiffness[i, j]
                                 * state.up[j])
             work.rhs_p[i] = acc
-        work.rhs_p[0] += alpha * fc
+        if alpha != 0.0:  # - alpha F[n]: the contact forces of step n pushed the pantographs down
+            for c in range(n_c):
+                for j in range(n_w):
+                    dof = points.dofs[c, j]
+                    if dof >= 0:
+                        work.rhs_p[dof] += alpha * fcs[c] * points.weights[row_prev, c, j]
         for i in range(n_p):
             acc = 0.0
             for j in range(n_p):
                 acc += panto.s_inv[i, j] * work.rhs_p[j]
             work.up_free[i] = acc
 
-        # ---- contact geometry at x -------------------------------------------------------------
-        e = _element_of(line.node_x, x, state.flags[F_ELEMENT])
-        length = line.node_x[e + 1] - line.node_x[e]
-        _hermite((x - line.node_x[e]) / length, length, shape)
-        _element_dofs(line, e, dofs)
-        z0 = (shape[0] * line.cw_static[e, 0] + shape[1] * line.cw_static[e, 1]
-              + shape[2] * line.cw_static[e + 1, 0] + shape[3] * line.cw_static[e + 1, 1])
-        if e != cached_element:  # influence columns of the element's two nodes
-            slot_left = _node_slot(op, line, work, e, e + 1, counters)
-            slot_right = _node_slot(op, line, work, e + 1, e, counters)
-            slot_of[0] = slot_left
-            slot_of[1] = slot_left
-            slot_of[2] = slot_right
-            slot_of[3] = slot_right
-            cached_element = e
-        cw_free = 0.0
-        for j in range(4):
-            if dofs[j] >= 0:
-                cw_free += shape[j] * (_y_over_q(u, v, a, dofs[j], y_u, y_v, y_a, inv_q)
-                                       + rhs[dofs[j]])
-        gap_free = ref_height + work.up_free[0] - z0 - cw_free
-        # N · S⁻¹ N: compliance of the catenary at the contact point
-        compliance = 0.0
-        for j in range(4):
-            if dofs[j] < 0:
-                continue
-            for m in range(4):
-                compliance += shape[j] * shape[m] * _col_at(node_cols, node_win, slot_of[m],
-                                                            comp_of[m], dofs[j])
-        # free dropper tensions and their coupling to the contact column
+        # ---- contact geometry at each point ----------------------------------------------------
+        for c in range(n_c):
+            x = x_ref + points.offset[c]
+            e = _element_of(line.node_x, x, state.contact_element[c])
+            state.contact_element[c] = e
+            length = line.node_x[e + 1] - line.node_x[e]
+            _hermite((x - line.node_x[e]) / length, length, shape[c])
+            _element_dofs(line, e, dofs[c])
+            z0 = (shape[c, 0] * line.cw_static[e, 0] + shape[c, 1] * line.cw_static[e, 1]
+                  + shape[c, 2] * line.cw_static[e + 1, 0] + shape[c, 3] * line.cw_static[e + 1, 1])
+            if e != cached_element[c]:  # influence columns of the element's two nodes
+                needed[2 * c] = e
+                needed[2 * c + 1] = e + 1
+                slot_left = _node_slot(op, line, work, e, needed, counters)
+                slot_right = _node_slot(op, line, work, e + 1, needed, counters)
+                slot_of[c, 0] = slot_left
+                slot_of[c, 1] = slot_left
+                slot_of[c, 2] = slot_right
+                slot_of[c, 3] = slot_right
+                cached_element[c] = e
+                lo_c = n
+                hi_c = 0
+                for m in range(4):
+                    lo_c = min(lo_c, node_win[slot_of[c, m], comp_of[m], 0])
+                    hi_c = max(hi_c, node_win[slot_of[c, m], comp_of[m], 1])
+                win_lo[c] = lo_c
+                win_hi[c] = hi_c
+            cw_free = 0.0
+            for j in range(4):
+                if dofs[c, j] >= 0:
+                    cw_free += shape[c, j] * (_y_over_q(u, v, a, dofs[c, j], y_u, y_v, y_a, inv_q)
+                                              + rhs[dofs[c, j]])
+            up_point = 0.0
+            for j in range(n_w):
+                weight[c, j] = points.weights[row_now, c, j]
+                dof = points.dofs[c, j]
+                if dof >= 0:
+                    up_point += weight[c, j] * work.up_free[dof]
+            gap_free[c] = ref_height + up_point - z0 - cw_free
+        # couplings: pantograph compliance w_c S_p⁻¹ w_c'ᵀ + catenary compliance N_c S⁻¹ N_c'
+        for c in range(n_c):
+            for c2 in range(n_c):
+                h = 0.0
+                if not moving_load:
+                    for j in range(n_w):
+                        dj = points.dofs[c, j]
+                        if dj < 0:
+                            continue
+                        for m in range(n_w):
+                            dm = points.dofs[c2, m]
+                            if dm >= 0:
+                                h += weight[c, j] * weight[c2, m] * panto.s_inv[dj, dm]
+                for j in range(4):
+                    if dofs[c, j] < 0:
+                        continue
+                    for m in range(4):
+                        h += shape[c, j] * shape[c2, m] * _col_at(
+                            node_cols, node_win, slot_of[c2, m], comp_of[m], dofs[c, j])
+                coupling[c, c2] = h
+        # free dropper tensions and their coupling to the contact columns
         if slack_modelled:
-            # droppers outside every contact column's window have no coupling with the contact
-            win_lo = n
-            win_hi = 0
-            for m in range(4):
-                win_lo = min(win_lo, node_win[slot_of[m], comp_of[m], 0])
-                win_hi = max(win_hi, node_win[slot_of[m], comp_of[m], 1])
             for d in range(n_d):
                 mw, cw = mw_dofs[d], cw_dofs[d]
                 um = (_y_over_q(u, v, a, mw, y_u, y_v, y_a, inv_q) + rhs[mw]) if mw >= 0 else 0.0
@@ -891,18 +969,25 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                 if cw >= 0:
                     history -= a1 * u[cw] + a4 * v[cw] + a5 * a[cw]
                 t_corr[d] = drop.preload[d] + k_d * viscous_scale * (um - uc) - ck * k_d * history
-                g = 0.0
-                if max(mw, cw) >= win_lo and min(mw if mw >= 0 else n, cw if cw >= 0 else n) < win_hi:
-                    for m in range(4):
-                        g += shape[m] * (_col_at(node_cols, node_win, slot_of[m], comp_of[m], mw)
-                                         - _col_at(node_cols, node_win, slot_of[m], comp_of[m], cw))
-                g_wc[d] = g
+                low = min(mw if mw >= 0 else n, cw if cw >= 0 else n)
+                for c in range(n_c):
+                    g = 0.0
+                    # droppers outside a contact column's window have no coupling with it
+                    if max(mw, cw) >= win_lo[c] and low < win_hi[c]:
+                        for m in range(4):
+                            g += shape[c, m] * (
+                                _col_at(node_cols, node_win, slot_of[c, m], comp_of[m], mw)
+                                - _col_at(node_cols, node_win, slot_of[c, m], comp_of[m], cw))
+                    g_wc[d, c] = g
 
         # ---- active-set iteration on the small system (seed 002 eq 22) ---------------------------
-        contact = state.flags[F_CONTACT] == 1 or moving_load
+        for c in range(n_c):
+            touching[c] = 1 if (state.contact_active[c] == 1 or moving_load) else 0
         slack = state.slack
+        sa, sb = work.small_a, work.small_b
         iterations = 0
         converged = False
+        n_act = 0
         while iterations < MAX_ACTIVE_SET_ITERATIONS:
             iterations += 1
             n_act = 0
@@ -911,71 +996,80 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
                     if slack[d] == 1:
                         work.active[n_act] = d
                         n_act += 1
-            m_sys = n_act + 1
-            sa, sb = work.small_a, work.small_b
+            m_sys = n_c + n_act
             for r in range(m_sys):
                 for c in range(m_sys):
                     sa[r, c] = 0.0
                 sb[r] = 0.0
-            # row 0: contact force
-            if moving_load:
-                sa[0, 0] = 1.0
-                sb[0] = prescribed
-            elif contact:
-                sa[0, 0] = 1.0 + kc * beta1 * (h_p + compliance)
-                sb[0] = kc * gap_free
-                for r in range(n_act):
-                    ed = work.active[r]
-                    nw = 0.0
-                    for j in range(4):
-                        nw += shape[j] * _dropper_at(col_start, col_ptr, col_val, ed, dofs[j])
-                    sa[0, r + 1] = kc * beta1 * nw
-            else:
-                sa[0, 0] = 1.0
-            # rows of slack droppers
-            for r in range(n_act):
-                d = work.active[r]
-                scale = (1.0 - ratio) * drop.stiffness[d] * viscous_scale * beta1
-                sa[r + 1, 0] = -scale * g_wc[d]
-                for c in range(n_act):
-                    ed = work.active[c]
-                    gw = (_dropper_at(col_start, col_ptr, col_val, ed, drop.mw_dof[d])
-                          - _dropper_at(col_start, col_ptr, col_val, ed, drop.cw_dof[d]))
-                    sa[r + 1, c + 1] = -scale * gw
-                sa[r + 1, r + 1] += 1.0
-                sb[r + 1] = (1.0 - ratio) * t_corr[d]
-            _solve_small(sa, sb, m_sys)
-            fc = sb[0]
-            # check the active set
-            changed = False
-            if not moving_load:
-                if contact:
-                    if fc <= 0.0:
-                        contact = False
-                        changed = True
-                else:
-                    gap = gap_free
+            # rows 0 .. P-1: contact forces
+            for c in range(n_c):
+                if moving_load:
+                    sa[c, c] = 1.0
+                    sb[c] = prescribed
+                elif touching[c] == 1:
+                    for c2 in range(n_c):
+                        sa[c, c2] = kc * beta1 * coupling[c, c2]
+                    sa[c, c] += 1.0
+                    sb[c] = kc * gap_free[c]
                     for r in range(n_act):
                         ed = work.active[r]
                         nw = 0.0
                         for j in range(4):
-                            nw += shape[j] * _dropper_at(col_start, col_ptr, col_val, ed, dofs[j])
-                        gap -= beta1 * sb[r + 1] * nw
-                    if gap > 0.0:
-                        contact = True
-                        changed = True
+                            nw += shape[c, j] * _dropper_at(col_start, col_ptr, col_val, ed,
+                                                            dofs[c, j])
+                        sa[c, n_c + r] = kc * beta1 * nw
+                else:
+                    sa[c, c] = 1.0
+            # rows of slack droppers
+            for r in range(n_act):
+                d = work.active[r]
+                scale = (1.0 - ratio) * drop.stiffness[d] * viscous_scale * beta1
+                for c in range(n_c):
+                    sa[n_c + r, c] = -scale * g_wc[d, c]
+                for c in range(n_act):
+                    ed = work.active[c]
+                    gw = (_dropper_at(col_start, col_ptr, col_val, ed, drop.mw_dof[d])
+                          - _dropper_at(col_start, col_ptr, col_val, ed, drop.cw_dof[d]))
+                    sa[n_c + r, n_c + c] = -scale * gw
+                sa[n_c + r, n_c + r] += 1.0
+                sb[n_c + r] = (1.0 - ratio) * t_corr[d]
+            _solve_small(sa, sb, m_sys)
+            # check the active set
+            changed = False
+            if not moving_load:
+                for c in range(n_c):
+                    if touching[c] == 1:
+                        if sb[c] <= 0.0:
+                            touching[c] = 0
+                            changed = True
+                    else:
+                        gap = gap_free[c]
+                        for c2 in range(n_c):
+                            gap -= beta1 * coupling[c, c2] * sb[c2]
+                        for r in range(n_act):
+                            ed = work.active[r]
+                            nw = 0.0
+                            for j in range(4):
+                                nw += shape[c, j] * _dropper_at(col_start, col_ptr, col_val, ed,
+                                                                dofs[c, j])
+                            gap -= beta1 * sb[n_c + r] * nw
+                        if gap > 0.0:
+                            touching[c] = 1
+                            changed = True
             if slack_modelled:
                 for d in range(n_d):
                     # slack when the total (elastic + viscous) force would push: the force law
                     # max(T, r T) is then continuous, so a consistent active set always exists
                     kv = drop.stiffness[d] * viscous_scale
-                    tension = t_corr[d] + kv * beta1 * fc * g_wc[d]
+                    tension = t_corr[d]
+                    for c in range(n_c):
+                        tension += kv * beta1 * sb[c] * g_wc[d, c]
                     for r in range(n_act):
                         ed = work.active[r]
                         gw = (_dropper_at(col_start, col_ptr, col_val, ed, drop.mw_dof[d])
                               - _dropper_at(col_start, col_ptr, col_val, ed, drop.cw_dof[d]))
                         if gw != 0.0:
-                            tension += kv * beta1 * sb[r + 1] * gw
+                            tension += kv * beta1 * sb[n_c + r] * gw
                     now_slack = 1 if tension < 0.0 else 0
                     if now_slack != slack[d]:
                         slack[d] = now_slack
@@ -988,29 +1082,34 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
             counters[C_MAX_ITER] = iterations
         if not converged:
             counters[C_NONCONV] += 1
-        if not contact:
-            fc = 0.0
-        if fc == 0.0:
+        lost = False
+        for c in range(n_c):
+            fcs[c] = sb[c] if touching[c] == 1 else 0.0
+            if fcs[c] == 0.0:
+                lost = True
+        if lost:
             counters[C_LOSS] += 1
 
         # ---- update the state ------------------------------------------------------------------
-        if fc != 0.0:
+        for c in range(n_c):
+            if fcs[c] == 0.0:
+                continue
             for m in range(4):
-                if dofs[m] < 0:
+                if dofs[c, m] < 0:
                     continue
-                s = slot_of[m]
-                c = comp_of[m]
-                lo = work.node_win[s, c, 0]
-                hi = work.node_win[s, c, 1]
-                col = work.node_cols[s, c]
-                w = beta1 * fc * shape[m]
+                s = slot_of[c, m]
+                cmp = comp_of[m]
+                lo = work.node_win[s, cmp, 0]
+                hi = work.node_win[s, cmp, 1]
+                col = work.node_cols[s, cmp]
+                w = beta1 * fcs[c] * shape[c, m]
                 for i in range(lo, hi):
                     rhs[i] += w * col[i]
         for d in range(n_d):
             state.slack_force[d] = 0.0
         for r in range(n_act):
             d = work.active[r]
-            c_d = sb[r + 1]
+            c_d = sb[n_c + r]
             state.slack_force[d] = c_d
             start = drop.col_start[d]
             ptr0 = drop.col_ptr[d]
@@ -1027,21 +1126,27 @@ def run_steps(op: LinearOperator, line: ContactLine, drop: DropperOps, panto: Pa
             yi = y_u * u_new + y_v * v_new + y_a * a_new
             z[i] = x_u * u_new + x_v * v_new + x_a * a_new - p_over_q * yi
         for i in range(n_p if not moving_load else 0):  # no pantograph under a moving force
-            up_new = work.up_free[i] - beta1 * fc * panto.s_inv[i, 0]
+            up_new = work.up_free[i]
+            for c in range(n_c):
+                if fcs[c] == 0.0:
+                    continue
+                for j in range(n_w):
+                    dof = points.dofs[c, j]
+                    if dof >= 0:
+                        up_new -= beta1 * fcs[c] * weight[c, j] * panto.s_inv[i, dof]
             ap_new = a0 * (up_new - state.up[i]) - a2 * state.vp[i] - a3 * state.ap[i]
             state.vp[i] += dt * ((1.0 - gamma) * state.ap[i] + gamma * ap_new)
             state.ap[i] = ap_new
             state.up[i] = up_new
-        state.scalars[S_FC] = fc
         state.scalars[S_TIME] = t
-        state.flags[F_CONTACT] = 1 if (contact and fc > 0.0) else 0
-        state.flags[F_ELEMENT] = e
-        for j in range(4):
-            state.prev_shape[j] = shape[j]
+        for c in range(n_c):
+            state.contact_active[c] = 1 if (touching[c] == 1 and fcs[c] > 0.0) else 0
+            for j in range(4):
+                state.prev_shape[c, j] = shape[c, j]
         counters[C_STEPS] += 1
 
         if k % record_every == 0:
-            record_sample(rec, line, drop, state, k // record_every)
+            record_sample(rec, line, points, drop, state, k // record_every)
 
 
 @njit(cache=True)
@@ -1065,16 +1170,18 @@ def contact_wire_height_at(line: ContactLine, u: NDArray[np.float64], x: float,
 
 
 @njit(cache=True)
-def record_sample(rec: Recorder, line: ContactLine, drop: DropperOps, state: State,
-                  r: int) -> None:
+def record_sample(rec: Recorder, line: ContactLine, points: ContactPoints, drop: DropperOps,
+                  state: State, r: int) -> None:
     """Write the current state into row r of the recorder."""
     u = state.u
     t = state.scalars[S_TIME]
     x = line.params[2] + line.params[1] * t
     rec.time[r] = t
     rec.position[r] = x
-    rec.contact_force[r] = state.scalars[S_FC]
-    rec.contact_height[r] = contact_wire_height_at(line, u, x, state.flags[F_ELEMENT])
+    for c in range(points.offset.size):
+        rec.contact_force[r, c] = state.contact_force[c]
+        rec.contact_height[r, c] = contact_wire_height_at(line, u, x + points.offset[c],
+                                                          state.contact_element[c])
     ratio = drop.params[0]
     for i in range(state.up.size):
         rec.pantograph_displacement[r, i] = state.up[i]

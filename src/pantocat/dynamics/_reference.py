@@ -17,8 +17,20 @@ from pantocat.fem.banded import band_matvec, cho_solve, cholesky
 from pantocat.statics.equilibrium import contact_load_vector, static_contact_wire_height, take
 
 
+def _weight_matrix(prepared: PreparedRun, k: int) -> NDArray[np.float64]:
+    """Dense (P, n_p) weights of the contact points on the pantograph DOFs at step k."""
+    points = prepared.points
+    row = k if points.weights.shape[0] > 1 else 0
+    w = np.zeros((points.offset.size, prepared.pantograph.mass.shape[0]))
+    for c in range(points.offset.size):
+        used = points.dofs[c] >= 0
+        w[c, points.dofs[c][used]] = points.weights[row, c][used]
+    return w
+
+
 def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.float64]]:
-    """Integrate ``n_steps`` steps; return the contact force, head displacement and u per step."""
+    """Integrate ``n_steps`` steps; return per step the contact force of every point
+    (n_steps, P), the pantograph DOFs (n_steps, n_p) and u at the droppers' contact-wire DOFs."""
     system = prepared.system
     co = prepared.coefficients
     a0, a1, a2, a3, a4, a5 = co.a0, co.a1, co.a2, co.a3, co.a4, co.a5
@@ -43,81 +55,94 @@ def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.f
     run = prepared.case.run
     kc, ref = run.contact_stiffness, system.reference_height
     moving = prepared.moving_force
+    offsets = prepared.points.offset
+    n_c = offsets.size
+
+    def loads_at(x_ref: float) -> NDArray[np.float64]:
+        return np.column_stack([contact_load_vector(system, x_ref + o) for o in offsets])
 
     u = prepared.initial.displacement.copy()
     v = np.zeros_like(u)
     acc = np.zeros_like(u)
     up = prepared.initial.pantograph_displacement.astype(float).copy()
     vp, ap = np.zeros_like(up), np.zeros_like(up)
-    fc = prepared.initial.contact_force
+    fc = prepared.initial.contact_force.astype(float).copy()
     slack = prepared.initial.slack.copy()
     c_slack = prepared.initial.slack_force.copy()
-    n_prev = contact_load_vector(system, run.start_position)
-    contact = fc > 0
-    out_fc, out_head, out_u = [], [], []
+    n_prev = loads_at(run.start_position)
+    w_prev = _weight_matrix(prepared, 0)
+    touching = fc > 0
+    out_fc, out_panto, out_u = [], [], []
+    b1 = 1 + alpha
     for k in range(1, n_steps + 1):
-        x = run.start_position + run.speed * k * dt
-        f_prev = fc * n_prev + g @ c_slack
+        x_ref = run.start_position + run.speed * k * dt
+        f_prev = n_prev @ fc + g @ c_slack
         rhs = (band_matvec(m_band, a0 * u + a2 * v + a3 * acc)
                + (1 + alpha) * band_matvec(c_band, a1 * u + a4 * v + a5 * acc)
                + alpha * (band_matvec(c_band, v) + band_matvec(k_band, u)) - alpha * f_prev)
         u_free = cho_solve(factor, rhs)
         rhs_p = (mp @ (a0 * up + a2 * vp + a3 * ap) + (1 + alpha) * cp @ (a1 * up + a4 * vp + a5 * ap)
-                 + alpha * (cp @ vp + kp @ up) + fp)
-        rhs_p[0] += alpha * fc
+                 + alpha * (cp @ vp + kp @ up) + fp + alpha * w_prev.T @ fc)
         up_free = sp_inv @ rhs_p
-        load = contact_load_vector(system, x)
-        w_c = cho_solve(factor, load)
-        gap_free = ref + up_free[0] - static_contact_wire_height(system, x) - load @ u_free
+        loads = loads_at(x_ref)
+        w_now = _weight_matrix(prepared, k)
+        w_c = cho_solve(factor, loads)
+        z0 = np.array([static_contact_wire_height(system, x_ref + o) for o in offsets])
+        gap_free = ref + w_now @ up_free - z0 - loads.T @ u_free
+        coupling = loads.T @ w_c + (0.0 if moving is not None else w_now @ sp_inv @ w_now.T)
         # a slack dropper also loses its stiffness-proportional damping ck k_d (g · v[n+1])
         viscous = 1 + ck * a1
         t_corr = (drop.preload + drop.stiffness * viscous * (g.T @ u_free)
                   - ck * drop.stiffness * (g.T @ (a1 * u + a4 * v + a5 * acc)))
-        b1 = 1 + alpha
+        if moving is not None:
+            touching = np.ones(n_c, dtype=bool)
         for _ in range(100):
             act = np.flatnonzero(slack)
-            m = act.size + 1
+            m = n_c + act.size
             a = np.eye(m)
             b = np.zeros(m)
-            if moving is not None:
-                b[0] = moving
-            elif contact:
-                a[0, 0] = 1 + kc * b1 * (sp_inv[0, 0] + load @ w_c)
-                a[0, 1:] = kc * b1 * (load @ w_drop[:, act])
-                b[0] = kc * gap_free
+            for c in range(n_c):
+                if moving is not None:
+                    b[c] = moving
+                elif touching[c]:
+                    a[c, :n_c] = kc * b1 * coupling[c]
+                    a[c, c] += 1.0
+                    a[c, n_c:] = kc * b1 * (loads[:, c] @ w_drop[:, act])
+                    b[c] = kc * gap_free[c]
             scale = (1 - ratio) * drop.stiffness[act] * viscous * b1
-            a[1:, 0] = -scale * (g[:, act].T @ w_c)
-            a[1:, 1:] -= scale[:, None] * (g[:, act].T @ w_drop[:, act])
-            b[1:] = (1 - ratio) * t_corr[act]
+            a[n_c:, :n_c] = -scale[:, None] * (g[:, act].T @ w_c)
+            a[n_c:, n_c:] -= scale[:, None] * (g[:, act].T @ w_drop[:, act])
+            b[n_c:] = (1 - ratio) * t_corr[act]
             sol = np.linalg.solve(a, b)
-            f, c = sol[0], sol[1:]
+            f, c_act = sol[:n_c], sol[n_c:]
             changed = False
             if moving is None:
-                if contact and f <= 0:
-                    contact, changed = False, True
-                elif not contact and gap_free - b1 * (load @ w_drop[:, act]) @ c > 0:
-                    contact, changed = True, True
+                gap = gap_free - b1 * (coupling @ f + (loads.T @ w_drop[:, act]) @ c_act)
+                new_touching = np.where(touching, f > 0, gap > 0)
+                if not np.array_equal(new_touching, touching):
+                    touching, changed = new_touching, True
             # slack when the total (elastic + viscous) force would push
-            tension = t_corr + drop.stiffness * viscous * b1 * (g.T @ (f * w_c + w_drop[:, act] @ c))
+            tension = t_corr + drop.stiffness * viscous * b1 * (g.T @ (w_c @ f + w_drop[:, act] @ c_act))
             new_slack = (tension < 0) & (ratio < 1)
             if not np.array_equal(new_slack, slack):
                 slack, changed = new_slack, True
             if not changed:
                 break
-        fc = f if (contact or moving is not None) else 0.0
-        u_new = u_free + b1 * (fc * w_c + w_drop[:, act] @ c)
+        fc = np.where(touching, f, 0.0)
+        u_new = u_free + b1 * (w_c @ fc + w_drop[:, act] @ c_act)
         a_new = a0 * (u_new - u) - a2 * v - a3 * acc
         v = v + dt * ((1 - gamma) * acc + gamma * a_new)
         acc, u = a_new, u_new
-        up_new = up_free - b1 * fc * sp_inv[:, 0]
-        ap_new = a0 * (up_new - up) - a2 * vp - a3 * ap
-        vp = vp + dt * ((1 - gamma) * ap + gamma * ap_new)
-        ap, up = ap_new, up_new
+        if moving is None:
+            up_new = up_free - b1 * sp_inv @ (w_now.T @ fc)
+            ap_new = a0 * (up_new - up) - a2 * vp - a3 * ap
+            vp = vp + dt * ((1 - gamma) * ap + gamma * ap_new)
+            ap, up = ap_new, up_new
         c_slack = np.zeros(n_d)
-        c_slack[act] = c
-        n_prev = load
-        out_fc.append(fc)
-        out_head.append(up[0])
+        c_slack[act] = c_act
+        n_prev, w_prev = loads, w_now
+        out_fc.append(fc.copy())
+        out_panto.append(up.copy())
         out_u.append(take(u, drop.contact_dof).copy())
-    return {"contact_force": np.array(out_fc), "head": np.array(out_head),
+    return {"contact_force": np.array(out_fc), "pantograph": np.array(out_panto),
             "contact_wire_at_droppers": np.array(out_u)}

@@ -21,14 +21,25 @@ from numpy.typing import NDArray
 from pantocat import __version__
 from pantocat.dynamics import _kernels as kernels
 from pantocat.dynamics.integrators import IntegratorCoefficients
-from pantocat.dynamics.pantograph import pantograph_external_force, pantograph_matrices
+from pantocat.dynamics.pantograph import (
+    contact_weight_table,
+    pantograph_dof_count,
+    pantograph_dof_names,
+    pantograph_external_force,
+    pantograph_matrices,
+)
 from pantocat.errors import SimulationError
 from pantocat.fem.assembly import CatenarySystem, assemble_catenary
 from pantocat.fem.banded import cholesky
 from pantocat.fem.elements.beam_tensioned import hermite_shape_functions
 from pantocat.fem.mesh import CW_THETA, CW_W, MW_THETA, MW_W, build_mesh
 from pantocat.model.case import Case, check_case
-from pantocat.statics.equilibrium import StaticSolver, StaticState, contact_wire_element
+from pantocat.statics.equilibrium import (
+    PantographContact,
+    StaticSolver,
+    StaticState,
+    contact_wire_element,
+)
 from pantocat.statics.form_finding import StaticConfiguration, form_find
 
 COLUMN_TOLERANCE = 1e-17
@@ -49,6 +60,9 @@ class PreparedRun:
     coefficients: IntegratorCoefficients
     operator: kernels.LinearOperator
     line: kernels.ContactLine
+    points: kernels.ContactPoints
+    contact_pantograph: NDArray[np.int64]  # (P,) pantograph of each contact point
+    contact_strip: NDArray[np.int64]  # (P,) strip of each contact point (0 without a pan head)
     droppers: kernels.DropperOps
     pantograph: kernels.PantographOps
     n_steps: int
@@ -158,6 +172,59 @@ def contact_wire_offset_at_nodes(node_x: NDArray[np.float64], position: NDArray[
     return np.column_stack([dz, np.gradient(dz, node_x)])
 
 
+def contact_points(case: Case, n_steps: int
+                   ) -> tuple[kernels.ContactPoints, NDArray[np.int64], NDArray[np.int64]]:
+    """Where the train's pantographs touch the wire, and with which weights on their DOFs.
+
+    One point per pantograph and collector strip: pantograph p (``train.pantograph_distances``
+    [p] behind the leading one) and strip s (``PanHead.strip_offsets`` [s] ahead of the
+    pantograph's centre) touch at ``offset = strip offset - distance`` from the reference
+    position. The lateral position is the stagger there (:meth:`Catenary.stagger_at`), which
+    sets the point's weights on the strip's heave, roll and modes at every time step.
+
+    Returns the kernel's :class:`ContactPoints` and the pantograph and strip of each point.
+    """
+    panto = case.pantograph
+    run = case.run
+    n_dof = pantograph_dof_count(panto)
+    strip_offsets = panto.head.strip_offsets() if panto.head is not None else (0.0,)
+    pairs = [(p, s) for p in range(len(case.train.pantograph_distances))
+             for s in range(len(strip_offsets))]
+    offset = np.array([strip_offsets[s] - case.train.pantograph_distances[p] for p, s in pairs])
+    table_dofs = []
+    weights = []
+    if panto.head is None:
+        step_lateral = np.zeros((1, offset.size))
+    else:
+        steps = np.arange(n_steps + 1)
+        x = run.start_position + run.speed * (steps * run.time_step)
+        step_lateral = case.catenary.stagger_at(x[:, None] + offset[None, :])
+        if np.all(step_lateral == step_lateral[:1]):
+            step_lateral = step_lateral[:1]
+    for c, (p, s) in enumerate(pairs):
+        dofs, table = contact_weight_table(panto, s, step_lateral[:, c])
+        table_dofs.append(dofs + p * n_dof)
+        weights.append(table)
+    points = kernels.ContactPoints(
+        offset=offset, dofs=np.ascontiguousarray(np.stack(table_dofs)),
+        weights=np.ascontiguousarray(np.stack(weights, axis=1)))
+    return (points, np.array([p for p, _ in pairs], dtype=np.int64),
+            np.array([s for _, s in pairs], dtype=np.int64))
+
+
+def train_matrices(case: Case) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                        NDArray[np.float64], NDArray[np.float64]]:
+    """Mass, damping, stiffness (block diagonal, one block per pantograph of the train) and
+    the constant external force of all pantographs (static and aerodynamic uplift)."""
+    n_panto = len(case.train.pantograph_distances)
+    blocks = pantograph_matrices(case.pantograph)
+    eye = np.eye(n_panto)
+    mass, damping, stiffness = (np.asarray(np.kron(eye, block), dtype=np.float64)
+                                for block in blocks)
+    force = np.tile(pantograph_external_force(case.pantograph, case.run.speed), n_panto)
+    return mass, damping, stiffness, force
+
+
 def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem | None = None,
             contact_wire_offset: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
             ) -> PreparedRun:
@@ -206,38 +273,51 @@ def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem 
             0.0 if moving_force is None else 1.0,
         ]),
     )
-    mass_p, damping_p, stiffness_p = pantograph_matrices(case.pantograph)
-    force_p = pantograph_external_force(case.pantograph, run.speed)
+    mass_p, damping_p, stiffness_p, force_p = train_matrices(case)
     s_p = coefficients.a0 * mass_p + (1 + coefficients.alpha) * (
         coefficients.a1 * damping_p + stiffness_p)
     s_p_inv = np.asarray(np.linalg.inv(s_p), dtype=np.float64)
     pantograph = kernels.PantographOps(mass_p, damping_p, stiffness_p, s_p_inv, force_p)
 
     if moving_force is None:
-        initial = solver.solve(run.start_position,
-                               pantograph=(stiffness_p, force_p, run.contact_stiffness))
-    else:
+        points, point_pantograph, point_strip = contact_points(case, run.n_steps)
+        weights = np.zeros((points.offset.size, mass_p.shape[0]))
+        for c in range(points.offset.size):
+            weights[c, points.dofs[c]] = points.weights[0, c]
+        initial = solver.solve_pantographs(PantographContact(
+            stiffness=stiffness_p, force=force_p, contact_stiffness=run.contact_stiffness,
+            positions=run.start_position + points.offset, weights=weights,
+            pantograph_of_contact=point_pantograph))
+    else:  # one point, no pantograph
+        points = kernels.ContactPoints(offset=np.zeros(1), dofs=np.full((1, 1), -1, np.int64),
+                                       weights=np.zeros((1, 1, 1)))
+        point_pantograph = np.zeros(1, dtype=np.int64)
+        point_strip = np.zeros(1, dtype=np.int64)
         initial = solver.solve(run.start_position, force=moving_force)
-        initial = StaticState(initial.displacement, np.zeros(len(case.pantograph.masses)),
+        initial = StaticState(initial.displacement, np.zeros(mass_p.shape[0]),
                               initial.contact_force, initial.slack, initial.slack_force)
     return PreparedRun(case, system, shared.configuration, initial, coefficients,
-                       shared.operator, line, shared.droppers, pantograph, run.n_steps,
-                       moving_force)
+                       shared.operator, line, points, point_pantograph, point_strip,
+                       shared.droppers, pantograph, run.n_steps, moving_force)
 
 
 def _initial_state(prepared: PreparedRun) -> kernels.State:
     n = prepared.system.n_dofs
     n_p = prepared.pantograph.mass.shape[0]
     initial = prepared.initial
-    element = prepared.system.mesh.element_at(prepared.case.run.start_position)
+    positions = prepared.case.run.start_position + prepared.points.offset
+    mesh = prepared.system.mesh
     return kernels.State(
         u=initial.displacement.copy(), v=np.zeros(n), a=np.zeros(n),
         up=initial.pantograph_displacement.astype(float).copy(), vp=np.zeros(n_p),
         ap=np.zeros(n_p),
         slack_force=initial.slack_force.copy(), slack=initial.slack.astype(np.int8),
-        scalars=np.array([initial.contact_force, 0.0]),
-        flags=np.array([1 if initial.contact_force > 0 else 0, element], dtype=np.int64),
-        prev_shape=contact_wire_element(prepared.system, prepared.case.run.start_position)[1],
+        scalars=np.zeros(1),
+        contact_force=initial.contact_force.astype(float).copy(),
+        contact_active=(initial.contact_force > 0).astype(np.int64),
+        contact_element=np.array([mesh.element_at(float(x)) for x in positions], dtype=np.int64),
+        prev_shape=np.array([contact_wire_element(prepared.system, float(x))[1]
+                             for x in positions]),
     )
 
 
@@ -245,12 +325,14 @@ def _workspace(prepared: PreparedRun) -> kernels.Workspace:
     n = prepared.system.n_dofs
     n_d = prepared.droppers.mw_dof.size
     n_p = prepared.pantograph.mass.shape[0]
+    n_c = prepared.points.offset.size
     return kernels.Workspace(
-        rhs=np.zeros(n), source=np.zeros(n), node_cols=np.zeros((2, 2, n)),
-        node_win=np.zeros((2, 2, 2), dtype=np.int64), node_of_slot=np.full(2, -1, dtype=np.int64),
-        t_corr=np.zeros(n_d), g_wc=np.zeros(n_d), active=np.zeros(n_d, dtype=np.int64),
-        small_a=np.zeros((n_d + 1, n_d + 1)), small_b=np.zeros(n_d + 1), rhs_p=np.zeros(n_p),
-        up_free=np.zeros(n_p),
+        rhs=np.zeros(n), source=np.zeros(n), node_cols=np.zeros((2 * n_c, 2, n)),
+        node_win=np.zeros((2 * n_c, 2, 2), dtype=np.int64),
+        node_of_slot=np.full(2 * n_c, -1, dtype=np.int64),
+        t_corr=np.zeros(n_d), g_wc=np.zeros((n_d, n_c)), active=np.zeros(n_d, dtype=np.int64),
+        small_a=np.zeros((n_d + n_c, n_d + n_c)), small_b=np.zeros(n_d + n_c),
+        rhs_p=np.zeros(n_p), up_free=np.zeros(n_p),
     )
 
 
@@ -278,12 +360,13 @@ def _recorder(prepared: PreparedRun) -> kernels.Recorder:
     n_p = prepared.pantograph.mass.shape[0]
     n_s = prepared.system.support_contact_dof.size
     n_d = prepared.droppers.mw_dof.size
+    n_c = prepared.points.offset.size
     sensor_dofs, sensor_shape = sensor_elements(prepared)
     return kernels.Recorder(
         record_every=np.array([prepared.record_every], dtype=np.int64),
         support_dof=prepared.system.support_contact_dof.copy(),
-        time=np.zeros(n_rec), position=np.zeros(n_rec), contact_force=np.zeros(n_rec),
-        contact_height=np.zeros(n_rec), pantograph_displacement=np.zeros((n_rec, n_p)),
+        time=np.zeros(n_rec), position=np.zeros(n_rec), contact_force=np.zeros((n_rec, n_c)),
+        contact_height=np.zeros((n_rec, n_c)), pantograph_displacement=np.zeros((n_rec, n_p)),
         pantograph_acceleration=np.zeros((n_rec, n_p)), pantograph_velocity=np.zeros((n_rec, n_p)),
         support_uplift=np.zeros((n_rec, n_s)),
         dropper_force=np.zeros((n_rec, n_d)), counters=np.zeros(6, dtype=np.int64),
@@ -304,18 +387,18 @@ def integrate(prepared: PreparedRun,
     state = _initial_state(prepared)
     work = _workspace(prepared)
     rec = _recorder(prepared)
-    kernels.record_sample(rec, prepared.line, prepared.droppers, state, 0)
+    kernels.record_sample(rec, prepared.line, prepared.points, prepared.droppers, state, 0)
     # a zero-step call compiles the loop (or loads it from Numba's cache) outside the timing
-    kernels.run_steps(prepared.operator, prepared.line, prepared.droppers, prepared.pantograph,
-                      state, work, rec, 0, 0)
+    kernels.run_steps(prepared.operator, prepared.line, prepared.points, prepared.droppers,
+                      prepared.pantograph, state, work, rec, 0, 0)
     start = _time.perf_counter()
     k = 0
     while k < prepared.n_steps:
         k_next = min(prepared.n_steps, k + CHUNK_STEPS)
-        kernels.run_steps(prepared.operator, prepared.line, prepared.droppers, prepared.pantograph,
-                    state, work, rec, k, k_next)
+        kernels.run_steps(prepared.operator, prepared.line, prepared.points, prepared.droppers,
+                          prepared.pantograph, state, work, rec, k, k_next)
         k = k_next
-        if not (np.isfinite(state.scalars[0]) and np.isfinite(state.u).all()):
+        if not (np.isfinite(state.contact_force).all() and np.isfinite(state.u).all()):
             raise SimulationError(
                 f"the solution diverged before t = {k * prepared.coefficients.dt:.3f} s "
                 "(non-finite displacements): check the integrator parameters and the time step")
@@ -338,20 +421,26 @@ def to_dataset(prepared: PreparedRun, rec: kernels.Recorder, wall_s: float) -> x
     counters = {name: int(v) for name, v in zip(COUNTER_NAMES, rec.counters, strict=True)}
     n_rec = int(rec.time.size)
     simulated_s = float(prepared.n_steps * prepared.coefficients.dt)
+    n_panto = len(prepared.case.train.pantograph_distances)
+    n_dof = pantograph_dof_count(prepared.case.pantograph)
     ds = xr.Dataset(
         data_vars={
             "position": ("time", rec.position, {"units": "m",
-                                                "long_name": "contact-point position"}),
-            "contact_force": ("time", rec.contact_force, {"units": "N",
-                                                          "long_name": "contact force (raw)"}),
-            "contact_height": ("time", rec.contact_height, {
-                "units": "m", "long_name": "contact-wire height at the contact point"}),
+                                                "long_name": "position of the leading pantograph"}),
+            "contact_force": ("time", rec.contact_force[:, prepared.contact_pantograph == 0].sum(
+                axis=1), {"units": "N", "long_name": "total contact force on the leading "
+                          "pantograph (raw)"}),
+            "contact_point_force": (("time", "contact"), rec.contact_force, {
+                "units": "N", "long_name": "contact force at each contact point (raw)"}),
+            "contact_height": (("time", "contact"), rec.contact_height, {
+                "units": "m", "long_name": "contact-wire height at each contact point"}),
             "pantograph_displacement": (("time", "mass"), rec.pantograph_displacement, {
-                "units": "m", "long_name": "pantograph mass position above nominal wire height"}),
+                "units": "m", "long_name": "pantograph DOF position above nominal wire height "
+                "(rad for a roll)"}),
             "pantograph_acceleration": (("time", "mass"), rec.pantograph_acceleration, {
-                "units": "m/s^2", "long_name": "pantograph mass acceleration"}),
+                "units": "m/s^2", "long_name": "pantograph DOF acceleration"}),
             "pantograph_velocity": (("time", "mass"), rec.pantograph_velocity, {
-                "units": "m/s", "long_name": "pantograph mass velocity"}),
+                "units": "m/s", "long_name": "pantograph DOF velocity"}),
             "support_uplift": (("time", "support"), rec.support_uplift, {
                 "units": "m", "long_name": "contact-wire uplift at the steady arm"}),
             "dropper_force": (("time", "dropper"), rec.dropper_force.astype(np.float32), {
@@ -365,7 +454,18 @@ def to_dataset(prepared: PreparedRun, rec: kernels.Recorder, wall_s: float) -> x
         coords={
             "time": ("time", rec.time, {"units": "s"}),
             "mass": ("mass", np.arange(rec.pantograph_displacement.shape[1]),
-                     {"long_name": "pantograph mass index, 0 = head"}),
+                     {"long_name": "pantograph DOF index (pan-head DOFs, then chain masses, "
+                      "per pantograph)"}),
+            "mass_pantograph": ("mass", np.repeat(np.arange(n_panto), n_dof)),
+            "mass_name": ("mass", np.array(pantograph_dof_names(prepared.case.pantograph)
+                                           * n_panto, dtype=str)),
+            "contact_offset": ("contact", prepared.points.offset, {
+                "units": "m", "long_name": "contact point ahead of the reference position"}),
+            "contact_pantograph": ("contact", prepared.contact_pantograph),
+            "contact_strip": ("contact", prepared.contact_strip),
+            "pantograph_distance": ("pantograph", np.asarray(
+                prepared.case.train.pantograph_distances, dtype=float), {
+                "units": "m", "long_name": "distance behind the leading pantograph"}),
             "support_position": ("support", mesh.support_x, {"units": "m"}),
             "dropper_position": ("dropper", mesh.dropper_x, {"units": "m"}),
             "sensor": ("sensor", np.array([s.name for s in prepared.case.sensors], dtype=str)),

@@ -27,7 +27,7 @@ from pantocat.errors import CaseError, ResultFileError
 from pantocat.model.case import Case
 from pantocat.signals.estimates import estimate_statistics
 from pantocat.signals.spectra import sensor_summary
-from pantocat.signals.statistics import ContactForceStatistics
+from pantocat.signals.statistics import ContactForceStatistics, contact_force_statistics
 
 RESULT_FILE = "result.nc"
 STATISTICS_FILE = "statistics.json"
@@ -116,13 +116,33 @@ def statistics_summary(result: xr.Dataset, stats: ContactForceStatistics,
                    "element_length_m": case.run.element_length, **counters},
         "speed_kmh": case.run.speed_kmh,
         "pantocat_version": attrs["pantocat_version"],
+        **_pantograph_extras(result, case, 0),
+        **({"pantographs": [{"pantograph": p, "distance_m": distance,
+                             **contact_force_statistics(result, settings, p).to_dict(),
+                             **_pantograph_extras(result, case, p)}
+                            for p, distance in enumerate(case.train.pantograph_distances)]}
+           if len(case.train.pantograph_distances) > 1 else {}),
+        **({"sensors": sensor_summary(result)} if case.sensors else {}),
+    }
+
+
+def _pantograph_extras(result: xr.Dataset, case: Case, pantograph: int) -> dict[str, Any]:
+    """The force estimates of one pantograph and, with several collector strips, each strip's
+    statistics (the standard ones, of that strip's force)."""
+    extras: dict[str, Any] = {
         "estimates": {
-            **estimate_statistics(result, case),
+            **estimate_statistics(result, case, pantograph),
             "note": "seed 001 Table 4: interface force, filtered; connector force; connector + "
                     "EN 50317 inertia (and head external force) correction, filtered",
         },
-        **({"sensors": sensor_summary(result)} if case.sensors else {}),
     }
+    head = case.pantograph.head
+    if head is not None and head.strips > 1:
+        extras["strips"] = [
+            {"strip": s, "offset_m": offset,
+             **contact_force_statistics(result, case.statistics, pantograph, s).to_dict()}
+            for s, offset in enumerate(head.strip_offsets())]
+    return extras
 
 
 def write_json(data: dict[str, Any], path: Path) -> None:

@@ -7,9 +7,11 @@ A case is what a case file (TOML, see :mod:`pantocat.io.case_file`) describes. I
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 from typing import Any, Literal
 
 import numpy as np
+from pydantic import field_validator
 
 from pantocat.errors import CaseError, CaseErrors
 from pantocat.model._base import FrozenModel, quantity
@@ -26,10 +28,11 @@ class RunSettings(FrozenModel):
 
     speed_kmh: float = quantity(unit="km/h", description="Train speed.", gt=0, le=600)
     start_position: float = quantity(
-        unit="m", description="Contact-point position at t = 0 (static equilibrium there).", ge=0
+        unit="m", description="Position of the leading pantograph (its centre) at t = 0 "
+        "(static equilibrium there).", ge=0
     )
-    end_position: float = quantity(unit="m", description="Contact-point position at the end.",
-                                   gt=0)
+    end_position: float = quantity(unit="m", description="Position of the leading pantograph at "
+                                   "the end.", gt=0)
     time_step: float = quantity(
         5e-4, unit="s", description="Integration time step.", gt=1e-6, le=0.01
     )
@@ -82,7 +85,8 @@ class StatisticsSettings(FrozenModel):
     """Post-processing of the contact force (EN 50317 / EN 50318)."""
 
     section: tuple[float, float] = quantity(
-        unit="m", description="Evaluated section [from, to] of contact-point positions."
+        unit="m", description="Evaluated section [from, to] of pantograph positions (each "
+        "pantograph's statistics use the samples where it is inside)."
     )
     filter_cutoff: float = quantity(
         20.0, unit="Hz", description="Low-pass cut-off of the contact force (EN 50317).", gt=0,
@@ -108,6 +112,25 @@ class Sensor(FrozenModel):
         "contact", unit="-", description="The wire the sensor is on.")
 
 
+class Train(FrozenModel):
+    """The pantographs of the train: all of the case's pantograph type, at given distances."""
+
+    pantograph_distances: tuple[float, ...] = quantity(
+        (0.0,), unit="m", description="Distance of each raised pantograph behind the leading "
+        "one: 0 first, then strictly increasing (e.g. [0, 200]).", min_length=1, max_length=8)
+
+    @field_validator("pantograph_distances")
+    @classmethod
+    def _leading_first(cls, distances: tuple[float, ...]) -> tuple[float, ...]:
+        if distances[0] != 0.0:
+            raise ValueError("the first distance (the leading pantograph) must be 0")
+        if any(b <= a for a, b in pairwise(distances)):
+            raise ValueError("must be strictly increasing")
+        if distances[-1] > 1000.0:
+            raise ValueError("must be <= 1000 m")
+        return distances
+
+
 class Case(FrozenModel):
     """A complete, validated simulation case."""
 
@@ -115,7 +138,10 @@ class Case(FrozenModel):
                                    strict=True)
     title: str = quantity("", unit="-", description="Free-text title.")
     catenary: Catenary = quantity(unit="-", description="The overhead contact line.")
-    pantograph: Pantograph = quantity(unit="-", description="The pantograph.")
+    pantograph: Pantograph = quantity(unit="-", description="The pantograph (every pantograph "
+                                      "of the train is of this type).")
+    train: Train = quantity(Train(), unit="-", description="The train's pantographs (default: "
+                            "one).")
     run: RunSettings = quantity(unit="-", description="Run and discretization settings.")
     statistics: StatisticsSettings = quantity(unit="-", description="Post-processing settings.")
     sensors: tuple[Sensor, ...] = quantity(
@@ -172,6 +198,25 @@ def check_case(case: Case) -> None:
             "statistics.section", list(stats.section),
             f"must satisfy start_position ({run.start_position:g}) <= from < to <= "
             f"end_position ({run.end_position:g}) m"))
+    last = case.train.pantograph_distances[-1]
+    if last > 0.0 and run.end_position - last < hi:
+        errors.append(CaseError(
+            "run.end_position", run.end_position,
+            f"must be >= the section's end + the last pantograph's distance ({hi:g} + {last:g} "
+            "m): every pantograph must pass the evaluated section"))
+    strip_offsets = panto.head.strip_offsets() if panto.head is not None else (0.0,)
+    rear = run.start_position - last + min(strip_offsets)
+    if rear < 0.0:
+        errors.append(CaseError(
+            "run.start_position", run.start_position,
+            f"puts the rearmost contact point at {rear:g} m, before the line's start: must be "
+            f">= {last - min(strip_offsets):g} m"))
+    front = run.end_position + max(strip_offsets)
+    if front > length:
+        errors.append(CaseError(
+            "run.end_position", run.end_position,
+            f"puts the front contact point at {front:g} m, beyond the line's end: must be <= "
+            f"{length - max(strip_offsets):g} m"))
 
     wave_speed = min(cat.contact_wire.wave_speed, cat.messenger_wire.wave_speed)
     if run.speed >= wave_speed:
@@ -250,8 +295,13 @@ def check_case(case: Case) -> None:
         seen.setdefault(sensor.name.lower(), i)
     n_droppers = sum(len(s.dropper_positions) * s.repeat for s in cat.spans)
     n_supports = sum(s.repeat for s in cat.spans) + 1
-    record_bytes = n_samples * (12 * n_droppers + 8 * n_supports + 16 * len(panto.masses) + 40
-                                + 16 * len(case.sensors))
+    from pantocat.dynamics.pantograph import pantograph_dof_count
+
+    n_panto = len(case.train.pantograph_distances)
+    n_contacts = n_panto * len(strip_offsets)
+    record_bytes = n_samples * (12 * n_droppers + 8 * n_supports
+                                + 24 * n_panto * pantograph_dof_count(panto) + 16 * n_contacts
+                                + 24 + 16 * len(case.sensors))
     if record_bytes > MAX_RECORD_BYTES:
         errors.append(CaseError(
             "run.output_interval", run.output_interval,
@@ -277,10 +327,13 @@ def check_case(case: Case) -> None:
 
 def pantograph_max_frequency(pantograph: Pantograph, contact_stiffness: float) -> float:
     """Highest natural frequency [Hz] of the pantograph with the contact spring on its head."""
-    from pantocat.dynamics.pantograph import pantograph_matrices
+    from pantocat.dynamics.pantograph import contact_weights, pantograph_matrices
 
     mass, _, stiffness = pantograph_matrices(pantograph)
     stiffness = stiffness.copy()
-    stiffness[0, 0] += contact_stiffness
+    strips = pantograph.head.strips if pantograph.head is not None else 1
+    for strip in range(strips):  # a contact spring at the centre of every strip
+        dofs, weights = contact_weights(pantograph, strip, 0.0)
+        stiffness[np.ix_(dofs, dofs)] += contact_stiffness * np.outer(weights, weights)
     eig = np.linalg.eigvals(np.linalg.solve(mass, stiffness)).real
     return float(np.sqrt(max(eig.max(), 0.0)) / (2 * np.pi))

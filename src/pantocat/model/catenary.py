@@ -11,6 +11,8 @@ from __future__ import annotations
 from itertools import pairwise
 from typing import Literal
 
+import numpy as np
+from numpy.typing import NDArray
 from pydantic import ValidationInfo, field_validator, model_validator
 
 from pantocat.model._base import FrozenModel, quantity
@@ -219,6 +221,11 @@ class Catenary(FrozenModel):
         0.0, unit="m", description="Contact-wire sag at mid-span (positive downwards).", ge=-0.5,
         le=0.5,
     )
+    stagger: float = quantity(
+        0.0, unit="m", description="Design stagger: lateral position of the contact wire at the "
+        "supports, alternately +stagger and -stagger (zigzag, straight between supports); a "
+        "measured stagger replaces it. It moves the contact point across the pan head's strips.",
+        ge=0, le=0.6)
     measured_geometry: MeasuredGeometry | None = quantity(
         None, unit="-", description="Measured contact-wire heights (and staggers) that replace "
         "the design heights as form-finding targets (default: the design geometry).")
@@ -245,6 +252,17 @@ class Catenary(FrozenModel):
     def length(self) -> float:
         """Total line length [m]."""
         return float(sum(self.span_lengths))
+
+    def stagger_at(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Lateral position [m] of the contact wire at positions ``x`` [m] along the line: the
+        measured stagger if given (linear between measurements), else the design zigzag."""
+        x = np.asarray(x, dtype=float)
+        geometry = self.measured_geometry
+        if geometry is not None and geometry.stagger is not None:
+            return np.interp(x, geometry.position, geometry.stagger)
+        supports = np.asarray(self.support_positions)
+        sign = np.where(np.arange(supports.size) % 2 == 0, 1.0, -1.0)
+        return np.interp(x, supports, self.stagger * sign)
 
     @property
     def support_positions(self) -> tuple[float, ...]:

@@ -1,8 +1,11 @@
-"""Declaration of a lumped-mass pantograph (seed 002 eq 3, seed 003 Fig 2).
+"""Declaration of a lumped-mass pantograph (seed 002 eq 3 and eq 9-10, seed 001 Fig 1b and Table 3).
 
-The pantograph is a vertical chain of masses numbered from the collector head (index 0, in contact
-with the wire) down to the frame (last index). Spring and damper ``i`` connect mass ``i`` to mass
-``i + 1``; the last spring and damper connect the last mass to the pantograph base on the roof.
+The pantograph is a vertical chain of masses numbered from the top (index 0) down to the frame
+(last index). Spring and damper ``i`` connect mass ``i`` to mass ``i + 1``; the last spring and
+damper connect the last mass to the pantograph base on the roof. Without a ``head``, mass 0 is the
+collector head and touches the wire at one point. With a ``head`` (:class:`PanHead`), collector
+strips hang from mass 0 by two suspension points each and touch the wire where it crosses them
+(at the stagger).
 
 The static uplift force is the net upward force of the raising mechanism after the pantograph's
 own weight is balanced, so the masses carry no gravity load. All springs are unstretched when the
@@ -12,6 +15,8 @@ slightly below its 120 N static force).
 """
 
 from __future__ import annotations
+
+from itertools import pairwise
 
 from pydantic import ValidationInfo, field_validator, model_validator
 
@@ -34,7 +39,8 @@ class AerodynamicForce(FrozenModel):
         (), unit="N, N·s/m, N·s²/m², ...", description="Coefficients a0, a1, a2, ... of "
         "F_A = sum a_k v^k (default: none; give this or 'coefficient', not both).",
         max_length=6)
-    mass_index: int = quantity(0, unit="-", description="Mass the force acts on (0 = head).", ge=0)
+    mass_index: int = quantity(0, unit="-", description="Chain mass the force acts on (0 = the "
+                               "top mass: the head, or the mass carrying the pan head).", ge=0)
 
     @model_validator(mode="after")
     def _one_law(self) -> AerodynamicForce:
@@ -51,13 +57,112 @@ class AerodynamicForce(FrozenModel):
         return self.coefficient * speed**2
 
 
+class CollectorMode(FrozenModel):
+    """A flexible bending mode of a collector strip (seed 002 eq 9-10, Fig 12c).
+
+    The mode is a generalized coordinate q with unit modal mass, stiffness omega² and damping
+    2 zeta omega; the strip's vertical displacement at lateral position y gains phi(y) q, with
+    phi tabulated (linear interpolation) and mass-normalized by the user.
+    """
+
+    frequency: float = quantity(unit="Hz", description="Natural frequency of the strip mode "
+                                "(freely suspended).", gt=0, le=2000)
+    damping_ratio: float = quantity(0.02, unit="-", description="Modal damping ratio zeta.",
+                                    ge=0, le=1)
+    shape_position: tuple[float, ...] = quantity(
+        unit="m", description="Lateral positions of the tabulated shape, strictly increasing, "
+        "covering both suspension points and every contact position.", min_length=2,
+        max_length=200)
+    shape_value: tuple[float, ...] = quantity(
+        unit="1/√kg", description="Mass-normalized mode shape phi at each position.",
+        min_length=2, max_length=200)
+
+    @field_validator("shape_position")
+    @classmethod
+    def _increasing(cls, position: tuple[float, ...]) -> tuple[float, ...]:
+        if any(b <= a for a, b in pairwise(position)):
+            raise ValueError("must be strictly increasing")
+        return position
+
+    @field_validator("shape_value")
+    @classmethod
+    def _one_value_per_position(cls, value: tuple[float, ...],
+                                info: ValidationInfo) -> tuple[float, ...]:
+        position = info.data.get("shape_position")
+        if position is not None and len(value) != len(position):
+            raise ValueError(f"needs one value per shape_position ({len(position)}), got "
+                             f"{len(value)}")
+        if any(abs(v) > 100 for v in value):
+            raise ValueError("each value must be within ±100 1/√kg")
+        return value
+
+
+class PanHead(FrozenModel):
+    """A pan head of rigid collector strips, each on two suspension points (seed 001 Fig 1b).
+
+    Each strip has a heave and a roll degree of freedom (plus its flexible ``modes``) and hangs
+    from pantograph mass 0 by a spring and a damper at each of its two suspension points,
+    at ±``suspension_half_width`` from the centre line. The wire touches a strip at the stagger
+    y, where the strip moves by heave + y roll (+ phi(y) q for each mode). Strips are numbered
+    front to rear, ``strip_spacing`` apart along the track, centred on the pantograph.
+
+    The WBL85/88 model of seed 001 (the head mass split over the four suspension points) is
+    ``strip_mass`` = 2 m1 with the default roll inertia strip_mass b²: two point masses m1 at
+    the suspension points.
+    """
+
+    strips: int = quantity(2, unit="-", description="Number of collector strips.", ge=1, le=4)
+    strip_spacing: float = quantity(
+        0.0, unit="m", description="Distance between neighbouring strips along the track "
+        "(must be > 0 with more than one strip).", ge=0, le=2)
+    suspension_half_width: float = quantity(
+        unit="m", description="Lateral distance b of each suspension point from the centre "
+        "line.", gt=0, le=1.5)
+    strip_mass: float = quantity(unit="kg", description="Rigid mass of one strip with its share "
+                                 "of the head.", gt=0, le=100)
+    strip_roll_inertia: float | None = quantity(
+        None, unit="kg·m²", description="Roll inertia of one strip about the track axis "
+        "(default: strip_mass b², the mass at the suspension points).", gt=0, le=100)
+    suspension_stiffness: float = quantity(
+        unit="N/m", description="Spring at each suspension point.", gt=0, le=1e7)
+    suspension_damping: float = quantity(
+        0.0, unit="N·s/m", description="Damper at each suspension point.", ge=0, le=1e5)
+    modes: tuple[CollectorMode, ...] = quantity(
+        (), unit="-", description="Flexible modes of each strip (default: rigid strips).",
+        max_length=6)
+
+    @model_validator(mode="after")
+    def _spacing(self) -> PanHead:
+        if self.strips > 1 and self.strip_spacing <= 0.0:
+            raise ValueError("strip_spacing must be > 0 m with more than one strip")
+        return self
+
+    @property
+    def roll_inertia(self) -> float:
+        """Roll inertia of one strip [kg·m²]."""
+        if self.strip_roll_inertia is not None:
+            return self.strip_roll_inertia
+        return self.strip_mass * self.suspension_half_width**2
+
+    @property
+    def dofs_per_strip(self) -> int:
+        """Heave, roll and one coordinate per flexible mode."""
+        return 2 + len(self.modes)
+
+    def strip_offsets(self) -> tuple[float, ...]:
+        """Position of each strip along the track relative to the pantograph centre [m],
+        front (positive, ahead) first."""
+        half = (self.strips - 1) / 2.0
+        return tuple((half - s) * self.strip_spacing for s in range(self.strips))
+
+
 class Pantograph(FrozenModel):
-    """A lumped-mass pantograph chain."""
+    """A lumped-mass pantograph chain, optionally carrying a pan head of collector strips."""
 
     name: str = quantity("", unit="-", description="Free-text name of the pantograph.")
     masses: tuple[float, ...] = quantity(
-        unit="kg", description="Masses from the head (contact) down to the frame.", min_length=1,
-        max_length=20,
+        unit="kg", description="Masses from the top (the head, or the mass carrying the pan "
+        "head) down to the frame.", min_length=1, max_length=20,
     )
     stiffnesses: tuple[float, ...] = quantity(
         unit="N/m", description="Spring i joins mass i to mass i+1 (the last one to the base)."
@@ -69,12 +174,15 @@ class Pantograph(FrozenModel):
         unit="N", description="Static uplift force of the raising mechanism.", gt=0, le=1000
     )
     static_force_mass_index: int | None = quantity(
-        None, unit="-", description="Mass the static force acts on (default: the last, the frame).",
+        None, unit="-", description="Chain mass the static force acts on (default: the last, the frame).",
         ge=0,
     )
     aerodynamic: AerodynamicForce = quantity(
         AerodynamicForce(), unit="-", description="Aerodynamic uplift law."
     )
+    head: PanHead | None = quantity(
+        None, unit="-", description="Pan head with collector strips hung from mass 0 (default: "
+        "none, mass 0 is the head and touches the wire at one point).")
 
     @field_validator("masses")
     @classmethod

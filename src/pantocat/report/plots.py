@@ -59,12 +59,13 @@ def plot_elasticity(position: np.ndarray, elasticity_mm_per_n: np.ndarray, suppo
     plt.close(fig)
 
 
-def plot_frequency_response(frequency: np.ndarray, response: np.ndarray, path: Path,
-                            title: str = "") -> None:
-    """Magnitude [mm/N] and phase [deg] of each mass's response to a force on the head."""
+def plot_frequency_response(frequency: np.ndarray, response: np.ndarray, names: list[str],
+                            path: Path, title: str = "") -> None:
+    """Magnitude [mm/N] and phase [deg] of each DOF's response (columns of ``response``,
+    named by ``names``) to a force on the head."""
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, constrained_layout=True)
     for i in range(response.shape[1]):
-        label = "head" if i == 0 else f"mass {i}"
+        label = names[i]
         top.loglog(frequency, np.abs(response[:, i]) * 1000.0, label=label)
         bottom.semilogx(frequency, np.degrees(np.angle(response[:, i])), label=label)
     top.set_ylabel("receptance [mm/N]")

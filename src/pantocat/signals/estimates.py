@@ -6,17 +6,20 @@ in the connectors between the pan head and the frame, and EN 50317 adds the head
 
 1. ``interface``: the force between wire and head (what the model's contact computes), raw;
 2. ``interface_filtered``: the same, low-pass filtered (the statistics' filter, 20 Hz);
-3. ``connector``: the force the head's suspension (spring and damper 0, joining the head to the
-   next mass, or to the base for a one-mass pantograph) transmits, raw;
+3. ``connector``: the force the head's suspension transmits, raw: spring and damper 0 (joining
+   the head to the next mass, or to the base for a one-mass pantograph), or with a pan head the
+   springs and dampers of all strips' suspension points (seed 001: "the total forces acting in
+   the connectors between the collector strips and the pan arm");
 4. ``connector_inertia``: the connector force with the EN 50317 correction,
-   ``F = F_connector + F_external,head - m_head a_head`` (the external force is the aerodynamic
-   uplift or static force where they act on the head), raw;
+   ``F = F_connector + F_external,head - m_head a_head`` summed over the head's rigid bodies
+   (the head mass, or every strip's heave; the external force is the aerodynamic uplift or
+   static force where they act on the head), raw;
 5. ``connector_inertia_filtered``: estimate 4 low-pass filtered.
 
-For the lumped pantograph the head's equation of motion makes estimate 4 the interface force
-exactly with Newmark's scheme (tested); it differs where the head is flexible or the scheme
-shifts the force in time (HHT-alpha). Each estimate gets mean, standard deviation, minimum and
-maximum over the evaluated section (in ``statistics.json`` under ``estimates``).
+The heave equations of the head make estimate 4 the interface force exactly with Newmark's
+scheme (tested; a strip's flexible modes carry no net vertical force); it differs where the
+scheme shifts the force in time (HHT-alpha). Each estimate gets mean, standard deviation,
+minimum and maximum over the evaluated section (in ``statistics.json`` under ``estimates``).
 """
 
 from __future__ import annotations
@@ -25,25 +28,36 @@ import numpy as np
 import xarray as xr
 from numpy.typing import NDArray
 
-from pantocat.dynamics.pantograph import pantograph_external_force, pantograph_matrices
+from pantocat.dynamics.pantograph import (
+    connector_rows,
+    pantograph_dof_count,
+    pantograph_external_force,
+    pantograph_matrices,
+)
 from pantocat.model.case import Case
 from pantocat.signals.filters import lowpass
+from pantocat.signals.statistics import pantograph_contact_force
 
 ESTIMATES = ("interface", "interface_filtered", "connector", "connector_inertia",
              "connector_inertia_filtered")
 
 
-def force_estimates(result: xr.Dataset, case: Case) -> dict[str, NDArray[np.float64]]:
-    """The five estimates [N] as time series over the whole record (see the module docstring)."""
+def force_estimates(result: xr.Dataset, case: Case, pantograph: int = 0
+                    ) -> dict[str, NDArray[np.float64]]:
+    """The five estimates [N] on pantograph ``pantograph`` (0: the leading one) as time series
+    over the whole record (see the module docstring)."""
     mass, damping, stiffness = pantograph_matrices(case.pantograph)
-    u = result["pantograph_displacement"].values
-    v = result["pantograph_velocity"].values
-    a = result["pantograph_acceleration"].values
-    # force of the suspension on the head: -(K u + C v) restricted to row 0 (the head's row holds
-    # only element 0, which joins it to mass 1 or to the base)
-    connector = -(u @ stiffness[0] + v @ damping[0])
-    external = pantograph_external_force(case.pantograph, case.run.speed)[0]
-    inertia = connector + external - mass[0, 0] * a[:, 0]
+    first = pantograph * pantograph_dof_count(case.pantograph)
+    own = slice(first, first + mass.shape[0])
+    u = result["pantograph_displacement"].values[:, own]
+    v = result["pantograph_velocity"].values[:, own]
+    a = result["pantograph_acceleration"].values[:, own]
+    # force of the suspension on the head's rigid bodies: -(K u + C v) on their rows (each row
+    # holds only the springs and dampers joining that body to the mass below)
+    rows = connector_rows(case.pantograph)
+    connector = -(u @ stiffness[rows].T + v @ damping[rows].T).sum(axis=1)
+    external = pantograph_external_force(case.pantograph, case.run.speed)[rows].sum()
+    inertia = connector + external - a[:, rows] @ np.diag(mass)[rows]
     stats = case.statistics
     time = result["time"].values
     fs = 1.0 / float(np.median(np.diff(time)))
@@ -52,7 +66,7 @@ def force_estimates(result: xr.Dataset, case: Case) -> dict[str, NDArray[np.floa
         return lowpass(signal, fs, stats.filter_cutoff, stats.filter_order,
                        stats.filter_zero_phase)
 
-    interface = result["contact_force"].values
+    interface, _ = pantograph_contact_force(result, pantograph)
     return {
         "interface": interface,
         "interface_filtered": filtered(interface),
@@ -62,13 +76,15 @@ def force_estimates(result: xr.Dataset, case: Case) -> dict[str, NDArray[np.floa
     }
 
 
-def estimate_statistics(result: xr.Dataset, case: Case) -> dict[str, dict[str, float]]:
-    """Mean, standard deviation, minimum and maximum [N] of each estimate over the section."""
+def estimate_statistics(result: xr.Dataset, case: Case, pantograph: int = 0
+                        ) -> dict[str, dict[str, float]]:
+    """Mean, standard deviation, minimum and maximum [N] of each estimate over the section
+    (where pantograph ``pantograph`` is inside it)."""
     lo, hi = case.statistics.section
-    position = result["position"].values
+    _, position = pantograph_contact_force(result, pantograph)
     inside = (position >= lo) & (position <= hi)
     out: dict[str, dict[str, float]] = {}
-    for name, series in force_estimates(result, case).items():
+    for name, series in force_estimates(result, case, pantograph).items():
         section = series[inside]
         out[name] = {"mean_N": float(section.mean()), "std_N": float(section.std()),
                      "min_N": float(section.min()), "max_N": float(section.max())}

@@ -22,6 +22,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import xarray as xr
+from numpy.typing import NDArray
 
 from pantocat.model.case import StatisticsSettings
 from pantocat.signals.filters import lowpass
@@ -52,15 +53,39 @@ class ContactForceStatistics:
                 for k, v in asdict(self).items()}
 
 
-def contact_force_statistics(result: xr.Dataset,
-                             settings: StatisticsSettings) -> ContactForceStatistics:
-    """Compute the standard statistics of a simulation result (see the module docstring)."""
+def pantograph_contact_force(result: xr.Dataset, pantograph: int = 0, strip: int | None = None
+                             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Raw contact force [N] on one pantograph (all its strips, or strip ``strip``) and that
+    pantograph's position [m] along the line, per recorded sample."""
+    position = result["position"].values
+    if pantograph == 0 and strip is None:
+        return result["contact_force"].values, position
+    if "contact_point_force" not in result:
+        raise ValueError("this result holds the leading pantograph's total contact force only")
+    n_panto = result.sizes.get("pantograph", 1)
+    if not 0 <= pantograph < n_panto:
+        raise ValueError(f"pantograph must be in [0, {n_panto - 1}], got {pantograph}")
+    chosen = result["contact_pantograph"].values == pantograph
+    if strip is not None:
+        chosen &= result["contact_strip"].values == strip
+        if not chosen.any():
+            raise ValueError(f"pantograph {pantograph} has no strip {strip}")
+    force = result["contact_point_force"].values[:, chosen].sum(axis=1)
+    distance = float(result["pantograph_distance"].values[pantograph])
+    return force, position - distance
+
+
+def contact_force_statistics(result: xr.Dataset, settings: StatisticsSettings,
+                             pantograph: int = 0, strip: int | None = None
+                             ) -> ContactForceStatistics:
+    """Compute the standard statistics of a simulation result (see the module docstring) for
+    one pantograph (0: the leading one), over the samples where that pantograph is inside the
+    section; ``strip`` restricts the force to one collector strip of its pan head."""
     time = result["time"].values
     fs = 1.0 / float(np.median(np.diff(time)))
-    raw = result["contact_force"].values
+    raw, position = pantograph_contact_force(result, pantograph, strip)
     filtered = lowpass(raw, fs, settings.filter_cutoff, settings.filter_order,
                        settings.filter_zero_phase)
-    position = result["position"].values
     lo, hi = settings.section
     inside = (position >= lo) & (position <= hi)
     if inside.sum() < 2:

@@ -8,9 +8,10 @@ The static problem ``K u = f N(x) + sum_d c_d g_d`` is solved exactly by an acti
 on the small system of the point force and the slack-dropper forces, using the influence columns
 K⁻¹ N(x) and K⁻¹ g_d.
 
-With a pantograph, its chain is in static equilibrium with its uplift force and the penalty
-contact force ``f = k_c (z_head - z_wire)`` (seed 002 eq 14), so that a dynamic run started from
-this state starts in exact equilibrium of the discrete equations.
+With pantographs, their DOFs are in static equilibrium with their uplift forces and the penalty
+contact forces ``f_c = k_c (z_c - z_wire)`` at every contact point that touches (seed 002 eq 14),
+so that a dynamic run started from this state starts in exact equilibrium of the discrete
+equations.
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ class StaticState:
     pantograph_displacement
         Pantograph mass positions above the nominal contact-wire height [m] (empty without one).
     contact_force
-        Force at the load point [N] (the penalty contact force with a pantograph).
+        Force at each load point [N] (the penalty contact forces with pantographs; 0 where a
+        point does not touch), shape (n_points,).
     slack
         Which droppers are slack, shape (n_droppers,), bool.
     slack_force
@@ -50,7 +52,7 @@ class StaticState:
 
     displacement: NDArray[np.float64]
     pantograph_displacement: NDArray[np.float64]
-    contact_force: float
+    contact_force: NDArray[np.float64]
     slack: NDArray[np.bool_]
     slack_force: NDArray[np.float64]
 
@@ -90,6 +92,35 @@ def static_contact_wire_height(system: CatenarySystem, x: float) -> float:
     return float(shape @ static)
 
 
+@dataclass(frozen=True)
+class PantographContact:
+    """Raised pantographs pressing on the contact wire at P contact points.
+
+    Attributes
+    ----------
+    stiffness
+        Stiffness matrix of all pantographs' DOFs [N/m], shape (n, n).
+    force
+        Constant external forces on those DOFs [N] (static and aerodynamic uplift), shape (n,).
+    contact_stiffness
+        Penalty stiffness of every contact point [N/m] (seed 002 eq 14).
+    positions
+        Position of each contact point along the line [m], shape (P,).
+    weights
+        Row c gives the vertical displacement of contact point c from the pantograph DOFs
+        (``weights[c] @ u``), shape (P, n).
+    pantograph_of_contact
+        Pantograph index of each contact point, shape (P,).
+    """
+
+    stiffness: NDArray[np.float64]
+    force: NDArray[np.float64]
+    contact_stiffness: float
+    positions: NDArray[np.float64]
+    weights: NDArray[np.float64]
+    pantograph_of_contact: NDArray[np.int64]
+
+
 class StaticSolver:
     """Static solutions of one catenary system; factorizes K once and caches dropper columns."""
 
@@ -121,85 +152,99 @@ class StaticSolver:
         sources[drop.contact_dof[has_cw], cols[has_cw]] -= 1.0
         return cho_solve(self._factor, sources)
 
-    def solve(self, x: float, force: float | None = None,
-              pantograph: tuple[NDArray[np.float64], NDArray[np.float64], float] | None = None,
-              ) -> StaticState:
-        """Equilibrium under a point force at x, or against a raised pantograph at x.
+    def solve(self, x: float, force: float) -> StaticState:
+        """Equilibrium under a prescribed upward point force ``force`` [N] on the contact wire
+        at x [m] (elasticity, the moving-load problem)."""
+        return self._solve(np.array([float(x)]), prescribed=float(force))
 
-        Parameters
-        ----------
-        x
-            Load position along the line [m].
-        force
-            Prescribed upward force [N] on the contact wire (elasticity).
-        pantograph
-            ``(stiffness matrix [N/m], external force vector [N], contact stiffness [N/m])`` of a
-            pantograph pressing at x; then the contact force is part of the solution.
-        """
+    def solve_pantographs(self, contact: PantographContact) -> StaticState:
+        """Equilibrium of the catenary and the raised pantographs of ``contact``: the contact
+        forces are part of the solution, each contact point in contact or not (active set)."""
+        return self._solve(contact.positions, contact=contact)
+
+    def _solve(self, positions: NDArray[np.float64], prescribed: float | None = None,
+               contact: PantographContact | None = None) -> StaticState:
         system = self.system
         drop = system.droppers
         slack_modelled = drop.compression_ratio < 1.0
-        load = contact_load_vector(system, x)
-        contact_column = cho_solve(self._factor, load)
-        compliance = float(load @ contact_column)
+        n_c = positions.size
+        loads = np.column_stack([contact_load_vector(system, float(x)) for x in positions])
+        contact_columns = cho_solve(self._factor, loads)
+        compliance = loads.T @ contact_columns  # (P, P) wire displacement per unit force
         columns = self.dropper_columns if slack_modelled else np.zeros((system.n_dofs, 0))
-        # couplings of every dropper with the point load and with each other (all small)
-        g_point = take(contact_column, drop.messenger_dof) - take(contact_column,
-                                                                    drop.contact_dof)
-        n_p = 0 if pantograph is None else pantograph[0].shape[0]
-        gap0 = 0.0
-        if pantograph is not None:
-            gap0 = system.reference_height - static_contact_wire_height(system, x)
+        # couplings of every dropper with the contact points and with each other (all small)
+        g_point = (_take_rows(contact_columns, drop.messenger_dof)
+                   - _take_rows(contact_columns, drop.contact_dof))
+        n_p = 0 if contact is None else contact.stiffness.shape[0]
+        gap0 = np.array([system.reference_height - static_contact_wire_height(system, float(x))
+                         for x in positions])
         slack = np.zeros(drop.node.size, dtype=bool)
+        touching = np.ones(n_c, dtype=bool)
         ratio = drop.compression_ratio
         for _ in range(_MAX_ITERATIONS):
             active = np.flatnonzero(slack)
-            m = n_p + 1 + active.size
+            m = n_p + n_c + active.size
             a = np.zeros((m, m))
             b = np.zeros(m)
-            f_row = n_p
-            if pantograph is not None:
-                k_p, f_ext, k_c = pantograph
-                a[:n_p, :n_p] = k_p
-                a[0, f_row] = 1.0
-                b[:n_p] = f_ext
-                # f - k_c (u_head - N·u) = k_c (h_ref - z0)
-                a[f_row, f_row] = 1.0 + k_c * compliance
-                a[f_row, 0] = -k_c
-                a[f_row, f_row + 1:] = k_c * (load @ columns[:, active])
-                b[f_row] = k_c * gap0
+            f_rows = slice(n_p, n_p + n_c)
+            d_rows = slice(n_p + n_c, m)
+            if contact is not None:
+                k_c = contact.contact_stiffness
+                # pantographs: K_p u_p + sum_c w_c f_c = f_ext
+                a[:n_p, :n_p] = contact.stiffness
+                a[:n_p, f_rows] = contact.weights.T
+                b[:n_p] = contact.force
+                # touching point c: f_c - k_c (w_c · u_p - N_c · u) = k_c (h_ref - z0_c)
+                for c in np.flatnonzero(touching):
+                    row = n_p + c
+                    a[row, f_rows] = k_c * compliance[c]
+                    a[row, row] += 1.0
+                    a[row, :n_p] = -k_c * contact.weights[c]
+                    a[row, d_rows] = k_c * (loads[:, c] @ columns[:, active])
+                    b[row] = k_c * gap0[c]
+                for c in np.flatnonzero(~touching):
+                    a[n_p + c, n_p + c] = 1.0
             else:
-                a[f_row, f_row] = 1.0
-                b[f_row] = 0.0 if force is None else force
+                a[f_rows, f_rows] = np.eye(n_c)
+                b[f_rows] = 0.0 if prescribed is None else prescribed
             if active.size:
                 g_active = (_take_rows(columns[:, active], drop.messenger_dof[active])
                             - _take_rows(columns[:, active], drop.contact_dof[active]))
                 scale = ((1.0 - ratio) * drop.stiffness[active])[:, None]
-                a[f_row + 1:, f_row] = -scale[:, 0] * g_point[active]
-                a[f_row + 1:, f_row + 1:] = np.eye(active.size) - scale * g_active
-                b[f_row + 1:] = (1.0 - ratio) * drop.preload[active]
+                a[d_rows, f_rows] = -scale * g_point[active]
+                a[d_rows, d_rows] = np.eye(active.size) - scale * g_active
+                b[d_rows] = (1.0 - ratio) * drop.preload[active]
             solution = np.linalg.solve(a, b)
             up = solution[:n_p]
-            f = float(solution[f_row])
-            c = solution[f_row + 1:]
-            u = f * contact_column + columns[:, active] @ c
+            f = solution[f_rows]
+            c_slack = solution[d_rows]
+            u = contact_columns @ f + columns[:, active] @ c_slack
             tension = drop.preload + drop.stiffness * (take(u, drop.messenger_dof)
                                                        - take(u, drop.contact_dof))
             new_slack = (tension < 0.0) & slack_modelled
-            if np.array_equal(new_slack, slack):
+            new_touching = touching
+            if contact is not None:
+                gap = gap0 + contact.weights @ up - loads.T @ u
+                new_touching = np.where(touching, f > 0.0, gap > 0.0)
+            if np.array_equal(new_slack, slack) and np.array_equal(new_touching, touching):
                 break
-            slack = new_slack
+            slack, touching = new_slack, new_touching
         else:
             raise SimulationError(
-                f"the static equilibrium at x = {x:g} m did not converge: the set of slack "
-                f"droppers still changed after {_MAX_ITERATIONS} iterations")
-        if pantograph is not None and f <= 0.0:
-            raise CaseError("pantograph.static_force", f"{f:.3g} N of static contact force",
-                            "a positive static contact force: the pantograph does not reach the "
-                            "contact wire in static equilibrium (check the static and "
-                            "aerodynamic forces and the contact-wire height)")
+                f"the static equilibrium at x = {positions[0]:g} m did not converge: the set of "
+                f"slack droppers or touching contact points still changed after "
+                f"{_MAX_ITERATIONS} iterations")
+        if contact is not None:
+            f = np.where(touching, f, 0.0)
+            totals = np.bincount(contact.pantograph_of_contact, weights=f)
+            if np.any(totals <= 0.0):
+                raise CaseError("pantograph.static_force", f"{totals.min():.3g} N of static "
+                                "contact force", "a positive static contact force: the "
+                                "pantograph does not reach the contact wire in static "
+                                "equilibrium (check the static and aerodynamic forces and the "
+                                "contact-wire height)")
         slack_force = np.zeros(drop.node.size)
-        slack_force[active] = c
+        slack_force[active] = c_slack
         return StaticState(displacement=u, pantograph_displacement=up, contact_force=f,
                            slack=slack, slack_force=slack_force)
 
