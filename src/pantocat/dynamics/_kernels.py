@@ -172,8 +172,8 @@ class ContactLine(NamedTuple):
     """Contact-wire geometry seen by the moving contact points."""
 
     node_x: NDArray[np.float64]  # (n_nodes,) [m]
-    cw_dof: NDArray[np.int64]  # (n_nodes, 2) free DOF of (w, theta), -1 if fixed
-    cw_static: NDArray[np.float64]  # (n_nodes, 2) static height [m] and slope
+    cw_dof: NDArray[np.int64]  # (n_wires, n_nodes, 2) free DOF of (w, theta), -1 if fixed
+    cw_static: NDArray[np.float64]  # (n_nodes, 2) static height [m] and slope (every wire)
     # [reference height, speed, x0, contact stiffness, moving force, column tolerance,
     #  1 if a prescribed force moves along the wire instead of the pantograph else 0]
     params: NDArray[np.float64]
@@ -189,6 +189,7 @@ class ContactPoints(NamedTuple):
     """
 
     offset: NDArray[np.float64]  # (P,) [m]
+    wire: NDArray[np.int64]  # (P,) the contact wire the point touches
     dofs: NDArray[np.int64]  # (P, n_w)
     weights: NDArray[np.float64]  # (n_steps + 1 or 1, P, n_w)
 
@@ -245,7 +246,7 @@ class Workspace(NamedTuple):
     # S⁻¹ e for the w and theta DOFs of cached nodes: 2 slots per contact point
     node_cols: NDArray[np.float64]  # (2P, 2, n)
     node_win: NDArray[np.int64]  # (2P, 2, 2) windows [lo, hi) of node_cols
-    node_of_slot: NDArray[np.int64]  # (2P,) node held by each slot, -1 if none
+    node_of_slot: NDArray[np.int64]  # (2P,) key wire n_nodes + node held by each slot, or -1
     t_corr: NDArray[np.float64]  # (n_d,) elastic + viscous dropper force of u_free
     g_wc: NDArray[np.float64]  # (n_d, P) (e_mw - e_cw) · S⁻¹ N_c for every dropper and point
     active: NDArray[np.int64]  # (n_d,) indices of slack droppers in the small system
@@ -661,24 +662,27 @@ def _element_of(node_x: NDArray[np.float64], x: float, guess: int) -> int:
 
 
 @njit(cache=True, inline="always")
-def _element_dofs(line: ContactLine, e: int, dofs: NDArray[np.int64]) -> None:
-    dofs[0] = line.cw_dof[e, 0]
-    dofs[1] = line.cw_dof[e, 1]
-    dofs[2] = line.cw_dof[e + 1, 0]
-    dofs[3] = line.cw_dof[e + 1, 1]
+def _element_dofs(line: ContactLine, wire: int, e: int, dofs: NDArray[np.int64]) -> None:
+    dofs[0] = line.cw_dof[wire, e, 0]
+    dofs[1] = line.cw_dof[wire, e, 1]
+    dofs[2] = line.cw_dof[wire, e + 1, 0]
+    dofs[3] = line.cw_dof[wire, e + 1, 1]
 
 
 @njit(cache=True)
-def _node_slot(op: LinearOperator, line: ContactLine, work: Workspace, node: int,
+def _node_slot(op: LinearOperator, line: ContactLine, work: Workspace, wire: int, node: int,
                needed: NDArray[np.int64], counters: NDArray[np.int64]) -> int:
-    """Slot of the cache holding S⁻¹ e for the w and theta DOFs of ``node`` (computed if needed).
+    """Slot of the cache holding S⁻¹ e for the w and theta DOFs of ``node`` of contact wire
+    ``wire`` (computed if needed).
 
-    A new column replaces one whose node is not in ``needed`` (the nodes the contact points
-    use now, -1 for none): with two slots per point one always exists.
+    Slots are keyed by ``wire * n_nodes + node``. A new column replaces one whose key is not in
+    ``needed`` (the keys the contact points use now, -1 for none): with two slots per point one
+    always exists.
     """
     n_slots = work.node_of_slot.size
+    key = wire * line.node_x.size + node
     for s in range(n_slots):
-        if work.node_of_slot[s] == node:
+        if work.node_of_slot[s] == key:
             return s
     slot = 0
     for s in range(n_slots):
@@ -698,7 +702,7 @@ def _node_slot(op: LinearOperator, line: ContactLine, work: Workspace, node: int
         hi = work.node_win[slot, c, 1]
         col = work.node_cols[slot, c]
         col[lo:hi] = 0.0
-        dof = line.cw_dof[node, c]
+        dof = line.cw_dof[wire, node, c]
         if dof < 0:
             work.node_win[slot, c, 0] = 0
             work.node_win[slot, c, 1] = 0
@@ -709,7 +713,7 @@ def _node_slot(op: LinearOperator, line: ContactLine, work: Workspace, node: int
         work.node_win[slot, c, 0] = lo
         work.node_win[slot, c, 1] = hi
         counters[C_COLUMNS] += 1
-    work.node_of_slot[slot] = node
+    work.node_of_slot[slot] = key
     return slot
 
 
@@ -862,7 +866,7 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
             for c in range(n_c):
                 if fcs[c] == 0.0:
                     continue
-                _element_dofs(line, state.contact_element[c], prev_dofs)
+                _element_dofs(line, points.wire[c], state.contact_element[c], prev_dofs)
                 for j in range(4):
                     if prev_dofs[j] >= 0:
                         rhs[prev_dofs[j]] -= alpha * fcs[c] * state.prev_shape[c, j]
@@ -898,20 +902,22 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
             work.up_free[i] = acc
 
         # ---- contact geometry at each point ----------------------------------------------------
+        n_nodes = line.node_x.size
         for c in range(n_c):
             x = x_ref + points.offset[c]
+            wire = points.wire[c]
             e = _element_of(line.node_x, x, state.contact_element[c])
             state.contact_element[c] = e
             length = line.node_x[e + 1] - line.node_x[e]
             _hermite((x - line.node_x[e]) / length, length, shape[c])
-            _element_dofs(line, e, dofs[c])
+            _element_dofs(line, wire, e, dofs[c])
             z0 = (shape[c, 0] * line.cw_static[e, 0] + shape[c, 1] * line.cw_static[e, 1]
                   + shape[c, 2] * line.cw_static[e + 1, 0] + shape[c, 3] * line.cw_static[e + 1, 1])
             if e != cached_element[c]:  # influence columns of the element's two nodes
-                needed[2 * c] = e
-                needed[2 * c + 1] = e + 1
-                slot_left = _node_slot(op, line, work, e, needed, counters)
-                slot_right = _node_slot(op, line, work, e + 1, needed, counters)
+                needed[2 * c] = wire * n_nodes + e
+                needed[2 * c + 1] = wire * n_nodes + e + 1
+                slot_left = _node_slot(op, line, work, wire, e, needed, counters)
+                slot_right = _node_slot(op, line, work, wire, e + 1, needed, counters)
                 slot_of[c, 0] = slot_left
                 slot_of[c, 1] = slot_left
                 slot_of[c, 2] = slot_right
@@ -1150,9 +1156,9 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
 
 
 @njit(cache=True)
-def contact_wire_height_at(line: ContactLine, u: NDArray[np.float64], x: float,
+def contact_wire_height_at(line: ContactLine, u: NDArray[np.float64], wire: int, x: float,
                            guess: int) -> float:
-    """Height [m] of the contact wire at position x for displacements u."""
+    """Height [m] of contact wire ``wire`` at position x for displacements u."""
     e = _element_of(line.node_x, x, guess)
     length = line.node_x[e + 1] - line.node_x[e]
     shape = np.empty(4)
@@ -1162,7 +1168,7 @@ def contact_wire_height_at(line: ContactLine, u: NDArray[np.float64], x: float,
         node = e + j // 2
         comp = j % 2
         value = line.cw_static[node, comp]
-        dof = line.cw_dof[node, comp]
+        dof = line.cw_dof[wire, node, comp]
         if dof >= 0:
             value += u[dof]
         height += shape[j] * value
@@ -1180,7 +1186,8 @@ def record_sample(rec: Recorder, line: ContactLine, points: ContactPoints, drop:
     rec.position[r] = x
     for c in range(points.offset.size):
         rec.contact_force[r, c] = state.contact_force[c]
-        rec.contact_height[r, c] = contact_wire_height_at(line, u, x + points.offset[c],
+        rec.contact_height[r, c] = contact_wire_height_at(line, u, points.wire[c],
+                                                          x + points.offset[c],
                                                           state.contact_element[c])
     ratio = drop.params[0]
     for i in range(state.up.size):

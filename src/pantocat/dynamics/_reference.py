@@ -59,7 +59,8 @@ def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.f
     n_c = offsets.size
 
     def loads_at(x_ref: float) -> NDArray[np.float64]:
-        return np.column_stack([contact_load_vector(system, x_ref + o) for o in offsets])
+        return np.column_stack([contact_load_vector(system, x_ref + o, int(w))
+                                for o, w in zip(offsets, prepared.points.wire, strict=True)])
 
     u = prepared.initial.displacement.copy()
     v = np.zeros_like(u)

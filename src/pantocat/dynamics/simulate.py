@@ -32,7 +32,7 @@ from pantocat.errors import SimulationError
 from pantocat.fem.assembly import CatenarySystem, assemble_catenary
 from pantocat.fem.banded import cholesky
 from pantocat.fem.elements.beam_tensioned import hermite_shape_functions
-from pantocat.fem.mesh import CW_THETA, CW_W, MW_THETA, MW_W, build_mesh
+from pantocat.fem.mesh import CW2_THETA, CW2_W, CW_THETA, CW_W, MW_THETA, MW_W, build_mesh
 from pantocat.model.case import Case, check_case
 from pantocat.statics.equilibrium import (
     PantographContact,
@@ -176,21 +176,29 @@ def contact_points(case: Case, n_steps: int
                    ) -> tuple[kernels.ContactPoints, NDArray[np.int64], NDArray[np.int64]]:
     """Where the train's pantographs touch the wire, and with which weights on their DOFs.
 
-    One point per pantograph and collector strip: pantograph p (``train.pantograph_distances``
-    [p] behind the leading one) and strip s (``PanHead.strip_offsets`` [s] ahead of the
-    pantograph's centre) touch at ``offset = strip offset - distance`` from the reference
-    position. The lateral position is the stagger there (:meth:`Catenary.stagger_at`), which
-    sets the point's weights on the strip's heave, roll and modes at every time step.
+    One point per pantograph, collector strip and contact wire: pantograph p
+    (``train.pantograph_distances`` [p] behind the leading one) and strip s
+    (``PanHead.strip_offsets`` [s] ahead of the pantograph's centre) touch at
+    ``offset = strip offset - distance`` from the reference position. The lateral position is
+    the stagger there (:meth:`Catenary.stagger_at`; twin contact wires at ± half their spacing
+    from it), which sets the point's weights on the strip's heave, roll and modes at every time
+    step.
 
     Returns the kernel's :class:`ContactPoints` and the pantograph and strip of each point.
     """
     panto = case.pantograph
     run = case.run
+    catenary = case.catenary
     n_dof = pantograph_dof_count(panto)
     strip_offsets = panto.head.strip_offsets() if panto.head is not None else (0.0,)
-    pairs = [(p, s) for p in range(len(case.train.pantograph_distances))
-             for s in range(len(strip_offsets))]
+    n_wires = catenary.contact_wire_count
+    triples = [(p, s, w) for p in range(len(case.train.pantograph_distances))
+               for s in range(len(strip_offsets)) for w in range(n_wires)]
+    pairs = [(p, s) for p, s, _ in triples]
+    wire = np.array([w for _, _, w in triples], dtype=np.int64)
     offset = np.array([strip_offsets[s] - case.train.pantograph_distances[p] for p, s in pairs])
+    # lateral offset of each wire from the stagger line: twin wires at -spacing/2, +spacing/2
+    wire_shift = (wire - (n_wires - 1) / 2.0) * catenary.contact_wire_spacing
     table_dofs = []
     weights = []
     if panto.head is None:
@@ -198,7 +206,7 @@ def contact_points(case: Case, n_steps: int
     else:
         steps = np.arange(n_steps + 1)
         x = run.start_position + run.speed * (steps * run.time_step)
-        step_lateral = case.catenary.stagger_at(x[:, None] + offset[None, :])
+        step_lateral = catenary.stagger_at(x[:, None] + offset[None, :]) + wire_shift
         if np.all(step_lateral == step_lateral[:1]):
             step_lateral = step_lateral[:1]
     for c, (p, s) in enumerate(pairs):
@@ -206,7 +214,7 @@ def contact_points(case: Case, n_steps: int
         table_dofs.append(dofs + p * n_dof)
         weights.append(table)
     points = kernels.ContactPoints(
-        offset=offset, dofs=np.ascontiguousarray(np.stack(table_dofs)),
+        offset=offset, wire=wire, dofs=np.ascontiguousarray(np.stack(table_dofs)),
         weights=np.ascontiguousarray(np.stack(weights, axis=1)))
     return (points, np.array([p for p, _ in pairs], dtype=np.int64),
             np.array([s for _, s in pairs], dtype=np.int64))
@@ -262,14 +270,15 @@ def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem 
         solver = solver.with_system(system)
     coefficients = shared.coefficients
 
-    cw_dof = np.ascontiguousarray(system.dof_of[:, [0, 1]])
+    n_wires = system.contact_wire_dof.shape[0]
     line = kernels.ContactLine(
         node_x=system.mesh.node_x.copy(),
-        cw_dof=cw_dof,
+        cw_dof=np.ascontiguousarray(system.contact_wire_dof),
         cw_static=np.ascontiguousarray(system.contact_wire_static),
         params=np.array([
             system.reference_height, run.speed, run.start_position, run.contact_stiffness,
-            0.0 if moving_force is None else float(moving_force), COLUMN_TOLERANCE,
+            # a moving force is shared by twin contact wires, as in the static solution
+            0.0 if moving_force is None else float(moving_force) / n_wires, COLUMN_TOLERANCE,
             0.0 if moving_force is None else 1.0,
         ]),
     )
@@ -286,13 +295,15 @@ def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem 
             weights[c, points.dofs[c]] = points.weights[0, c]
         initial = solver.solve_pantographs(PantographContact(
             stiffness=stiffness_p, force=force_p, contact_stiffness=run.contact_stiffness,
-            positions=run.start_position + points.offset, weights=weights,
+            positions=run.start_position + points.offset, wires=points.wire, weights=weights,
             pantograph_of_contact=point_pantograph))
-    else:  # one point, no pantograph
-        points = kernels.ContactPoints(offset=np.zeros(1), dofs=np.full((1, 1), -1, np.int64),
-                                       weights=np.zeros((1, 1, 1)))
-        point_pantograph = np.zeros(1, dtype=np.int64)
-        point_strip = np.zeros(1, dtype=np.int64)
+    else:  # one point per contact wire, no pantograph
+        points = kernels.ContactPoints(offset=np.zeros(n_wires),
+                                       wire=np.arange(n_wires, dtype=np.int64),
+                                       dofs=np.full((n_wires, 1), -1, np.int64),
+                                       weights=np.zeros((1, n_wires, 1)))
+        point_pantograph = np.zeros(n_wires, dtype=np.int64)
+        point_strip = np.zeros(n_wires, dtype=np.int64)
         initial = solver.solve(run.start_position, force=moving_force)
         initial = StaticState(initial.displacement, np.zeros(mass_p.shape[0]),
                               initial.contact_force, initial.slack, initial.slack_force)
@@ -316,8 +327,8 @@ def _initial_state(prepared: PreparedRun) -> kernels.State:
         contact_force=initial.contact_force.astype(float).copy(),
         contact_active=(initial.contact_force > 0).astype(np.int64),
         contact_element=np.array([mesh.element_at(float(x)) for x in positions], dtype=np.int64),
-        prev_shape=np.array([contact_wire_element(prepared.system, float(x))[1]
-                             for x in positions]),
+        prev_shape=np.array([contact_wire_element(prepared.system, float(x), int(w))[1]
+                             for x, w in zip(positions, prepared.points.wire, strict=True)]),
     )
 
 
@@ -345,7 +356,8 @@ def sensor_elements(prepared: PreparedRun) -> tuple[NDArray[np.int64], NDArray[n
     dofs = np.full((len(sensors), 4), -1, dtype=np.int64)
     shapes = np.zeros((len(sensors), 4))
     for i, sensor in enumerate(sensors):
-        w_comp, theta_comp = (CW_W, CW_THETA) if sensor.wire == "contact" else (MW_W, MW_THETA)
+        w_comp, theta_comp = {"contact": (CW_W, CW_THETA), "messenger": (MW_W, MW_THETA),
+                              "contact2": (CW2_W, CW2_THETA)}[sensor.wire]
         e = mesh.element_at(sensor.position)
         length = mesh.node_x[e + 1] - mesh.node_x[e]
         xi = min(max((sensor.position - mesh.node_x[e]) / length, 0.0), 1.0)
@@ -467,7 +479,11 @@ def to_dataset(prepared: PreparedRun, rec: kernels.Recorder, wall_s: float) -> x
                 prepared.case.train.pantograph_distances, dtype=float), {
                 "units": "m", "long_name": "distance behind the leading pantograph"}),
             "support_position": ("support", mesh.support_x, {"units": "m"}),
-            "dropper_position": ("dropper", mesh.dropper_x, {"units": "m"}),
+            "dropper_position": ("dropper", mesh.node_x[system.droppers.node], {"units": "m"}),
+            "dropper_wire": ("dropper", system.droppers.wire, {
+                "long_name": "contact wire the dropper holds"}),
+            "contact_wire": ("contact", prepared.points.wire, {
+                "long_name": "contact wire the point touches"}),
             "sensor": ("sensor", np.array([s.name for s in prepared.case.sensors], dtype=str)),
             "sensor_position": ("sensor", np.array([s.position for s in prepared.case.sensors],
                                                    dtype=float), {"units": "m"}),

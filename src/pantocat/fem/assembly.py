@@ -1,14 +1,17 @@
 """Assembly of the wire and catenary matrices (seed 002 eq 5).
 
 The catenary's degrees of freedom are numbered node by node as ``[cw_w, cw_theta, mw_w, mw_theta]``
-(see :mod:`pantocat.fem.mesh`), which keeps the half-bandwidth of K and M at 5. The vertical
-displacements of both wires at the two line ends are fixed (anchored wire ends); these degrees of
-freedom are removed from the system.
+(see :mod:`pantocat.fem.mesh`), which keeps the half-bandwidth of K and M at 5; twin contact
+wires add ``[cw2_w, cw2_theta]`` to every node (half-bandwidth 7). The vertical displacements of
+all wires at the two line ends are fixed (anchored wire ends); these degrees of freedom are
+removed from the system.
 
 Droppers are axial springs between the messenger and contact-wire nodes at the same position, with
-half of the dropper mass and the clamp mass lumped at each end; steady arms are springs to ground
-with a lumped mass on the contact wire; messenger supports are springs to ground. Damping is
-Rayleigh damping of the whole assembled catenary, C = alpha M + beta K.
+half of the dropper mass and the clamp mass lumped at each end; with twin contact wires each wire
+has its own dropper at every dropper position (the droppers of wire 0 first, then those of wire
+1) and its own steady arm. Steady arms are springs to ground with a lumped mass on the contact
+wire; messenger supports are springs to ground. Damping is Rayleigh damping of the whole
+assembled catenary, C = alpha M + beta K.
 """
 
 from __future__ import annotations
@@ -22,7 +25,13 @@ from numpy.typing import NDArray
 
 from pantocat.fem.banded import band_from_triplets, pad_band
 from pantocat.fem.elements import beam_tensioned
-from pantocat.fem.mesh import CW_THETA, CW_W, MW_THETA, MW_W, LineMesh
+from pantocat.fem.mesh import (
+    MW_THETA,
+    MW_W,
+    LineMesh,
+    component_count,
+    contact_wire_components,
+)
 from pantocat.model.catenary import Catenary, Wire
 
 if TYPE_CHECKING:
@@ -108,6 +117,7 @@ class DropperTable:
     """
 
     node: NDArray[np.int64]
+    wire: NDArray[np.int64]  # the contact wire the dropper holds (0, or 1 with twin wires)
     messenger_dof: NDArray[np.int64]
     contact_dof: NDArray[np.int64]
     stiffness: NDArray[np.float64]
@@ -123,7 +133,8 @@ class CatenarySystem:
     Attributes
     ----------
     dof_of
-        Free-DOF number of (node, component), -1 where fixed; shape (n_nodes, 4).
+        Free-DOF number of (node, component), -1 where fixed; shape (n_nodes, 4), or
+        (n_nodes, 6) with twin contact wires.
     mass, stiffness
         M [kg] and K [N/m] in lower band storage over the free DOFs.
     damping_alpha, damping_beta
@@ -131,7 +142,11 @@ class CatenarySystem:
     contact_wire_static
         Static contact-wire height [m] and slope [-] at every node, shape (n_nodes, 2).
     support_contact_dof
-        Free DOF of the contact-wire displacement at each support (-1 at the anchored ends).
+        Free DOF of the (first) contact wire's displacement at each support (-1 at the anchored
+        ends).
+    contact_wire_dof
+        Free DOFs (w, theta) of each contact wire at every node, -1 where fixed; shape
+        (n_contact_wires, n_nodes, 2).
     """
 
     mesh: LineMesh
@@ -144,6 +159,7 @@ class CatenarySystem:
     contact_wire_static: NDArray[np.float64]
     support_contact_dof: NDArray[np.int64]
     reference_height: float
+    contact_wire_dof: NDArray[np.int64]
 
     @property
     def n_dofs(self) -> int:
@@ -154,12 +170,11 @@ class CatenarySystem:
         return int(self.mass.shape[0] - 1)
 
 
-def catenary_dof_map(n_nodes: int) -> NDArray[np.int64]:
-    """Free-DOF numbers of each (node, component); the end displacements of both wires are fixed."""
-    fixed = np.zeros((n_nodes, 4), dtype=bool)
-    fixed[[0, -1], CW_W] = True
-    fixed[[0, -1], MW_W] = True
-    dof_of = np.full((n_nodes, 4), -1, dtype=np.int64)
+def catenary_dof_map(n_nodes: int, components: int = 4) -> NDArray[np.int64]:
+    """Free-DOF numbers of each (node, component); the end displacements of all wires are fixed."""
+    fixed = np.zeros((n_nodes, components), dtype=bool)
+    fixed[[0, -1], 0::2] = True  # the w components
+    dof_of = np.full((n_nodes, components), -1, dtype=np.int64)
     dof_of[~fixed] = np.arange(int((~fixed).sum()))
     return dof_of
 
@@ -168,16 +183,23 @@ def full_catenary_triplets(
     catenary: Catenary, mesh: LineMesh, dropper_stiffness: NDArray[np.float64],
     dropper_length: NDArray[np.float64], taut: NDArray[np.bool_] | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
-    """Triplets of K and M over all 4 * n_nodes DOFs (fixed ones included), numbered 4 node + comp.
+    """Triplets of K and M over all c * n_nodes DOFs (fixed ones included), numbered
+    c node + component, c = :func:`component_count`.
 
-    ``taut`` (default all) selects the droppers whose spring enters K (slack ones keep their mass).
+    ``dropper_stiffness`` and ``dropper_length`` are per dropper position (the same for every
+    contact wire); ``taut`` (default all) selects, per dropper of the assembled table (wire 0's
+    first), those whose spring enters K (slack ones keep their mass).
     """
     n = mesh.n_nodes
     node = np.arange(n)
-    parts = [
-        wire_triplets(mesh.node_x, catenary.contact_wire, 4 * node + CW_W, 4 * node + CW_THETA),
-        wire_triplets(mesh.node_x, catenary.messenger_wire, 4 * node + MW_W, 4 * node + MW_THETA),
-    ]
+    c = component_count(catenary)
+    wires = range(catenary.contact_wire_count)
+    parts = [wire_triplets(mesh.node_x, catenary.messenger_wire, c * node + MW_W,
+                           c * node + MW_THETA)]
+    for wire in wires:
+        w_comp, theta_comp = contact_wire_components(wire)
+        parts.append(wire_triplets(mesh.node_x, catenary.contact_wire, c * node + w_comp,
+                                   c * node + theta_comp))
     rows = [p[0] for p in parts]
     cols = [p[1] for p in parts]
     k_vals = [p[2] for p in parts]
@@ -191,21 +213,24 @@ def full_catenary_triplets(
         m_vals.append(m)
 
     dropper = catenary.droppers
-    cw = 4 * mesh.dropper_nodes + CW_W
-    mw = 4 * mesh.dropper_nodes + MW_W
-    k = dropper_stiffness if taut is None else np.where(taut, dropper_stiffness, 0.0)
-    zero = np.zeros_like(k)
-    add(np.concatenate([mw, cw, mw, cw]), np.concatenate([mw, cw, cw, mw]),
-        np.concatenate([k, k, -k, -k]), np.concatenate([zero, zero, zero, zero]))
-    half_dropper = 0.5 * dropper.mass_per_length * dropper_length
-    add(cw, cw, zero, half_dropper + dropper.clamp_mass_contact_wire)
-    add(mw, mw, zero, half_dropper + dropper.clamp_mass_messenger_wire)
-
+    n_d = mesh.dropper_nodes.size
+    mw = c * mesh.dropper_nodes + MW_W
     supports = mesh.support_nodes
     ones = np.ones(supports.size)
-    add(4 * supports + CW_W, 4 * supports + CW_W, catenary.steady_arm.stiffness * ones,
-        catenary.steady_arm.mass * ones)
-    add(4 * supports + MW_W, 4 * supports + MW_W, catenary.messenger_support.stiffness * ones,
+    for wire in wires:
+        cw = c * mesh.dropper_nodes + contact_wire_components(wire)[0]
+        k = dropper_stiffness if taut is None else np.where(
+            taut[wire * n_d:(wire + 1) * n_d], dropper_stiffness, 0.0)
+        zero = np.zeros_like(k)
+        add(np.concatenate([mw, cw, mw, cw]), np.concatenate([mw, cw, cw, mw]),
+            np.concatenate([k, k, -k, -k]), np.concatenate([zero, zero, zero, zero]))
+        half_dropper = 0.5 * dropper.mass_per_length * dropper_length
+        add(cw, cw, zero, half_dropper + dropper.clamp_mass_contact_wire)
+        add(mw, mw, zero, half_dropper + dropper.clamp_mass_messenger_wire)
+        support_w = c * supports + contact_wire_components(wire)[0]
+        add(support_w, support_w, catenary.steady_arm.stiffness * ones,
+            catenary.steady_arm.mass * ones)
+    add(c * supports + MW_W, c * supports + MW_W, catenary.messenger_support.stiffness * ones,
         0 * ones)
     return (np.concatenate(rows), np.concatenate(cols), np.concatenate(k_vals),
             np.concatenate(m_vals))
@@ -218,7 +243,7 @@ def assemble_catenary(
     rows, cols, k_vals, m_vals = full_catenary_triplets(
         catenary, mesh, configuration.dropper_stiffness, configuration.dropper_length
     )
-    dof_of = catenary_dof_map(mesh.n_nodes)
+    dof_of = catenary_dof_map(mesh.n_nodes, component_count(catenary))
     free = dof_of.ravel()
     mask = (free[rows] >= 0) & (free[cols] >= 0)
     r, c = free[rows[mask]], free[cols[mask]]
@@ -227,13 +252,17 @@ def assemble_catenary(
     mass = band_from_triplets(r, c, m_vals[mask], n_free)
     kd = max(stiffness.shape[0], mass.shape[0]) - 1
     stiffness, mass = pad_band(stiffness, kd), pad_band(mass, kd)
+    n_wires = catenary.contact_wire_count
+    contact_wire_dof = np.stack([dof_of[:, list(contact_wire_components(w))]
+                                 for w in range(n_wires)])
     droppers = DropperTable(
-        node=mesh.dropper_nodes.copy(),
-        messenger_dof=dof_of[mesh.dropper_nodes, MW_W],
-        contact_dof=dof_of[mesh.dropper_nodes, CW_W],
-        stiffness=configuration.dropper_stiffness.copy(),
-        preload=configuration.dropper_force.copy(),
-        unstretched_length=configuration.dropper_length.copy(),
+        node=np.tile(mesh.dropper_nodes, n_wires),
+        wire=np.repeat(np.arange(n_wires, dtype=np.int64), mesh.dropper_nodes.size),
+        messenger_dof=np.tile(dof_of[mesh.dropper_nodes, MW_W], n_wires),
+        contact_dof=contact_wire_dof[:, mesh.dropper_nodes, 0].ravel(),
+        stiffness=np.tile(configuration.dropper_stiffness, n_wires),
+        preload=np.tile(configuration.dropper_force, n_wires),
+        unstretched_length=np.tile(configuration.dropper_length, n_wires),
         compression_ratio=catenary.droppers.compression_stiffness_ratio,
     )
     return CatenarySystem(
@@ -245,6 +274,7 @@ def assemble_catenary(
         damping_beta=catenary.damping.beta,
         droppers=droppers,
         contact_wire_static=configuration.contact_wire.copy(),
-        support_contact_dof=dof_of[mesh.support_nodes, CW_W],
+        support_contact_dof=contact_wire_dof[0, mesh.support_nodes, 0],
         reference_height=catenary.contact_wire_height,
+        contact_wire_dof=contact_wire_dof,
     )

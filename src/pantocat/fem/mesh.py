@@ -16,8 +16,19 @@ from numpy.typing import NDArray
 
 from pantocat.model.catenary import Catenary
 
-CW_W, CW_THETA, MW_W, MW_THETA = 0, 1, 2, 3
-"""Component numbers of the four degrees of freedom of a node (contact / messenger wire)."""
+CW_W, CW_THETA, MW_W, MW_THETA, CW2_W, CW2_THETA = 0, 1, 2, 3, 4, 5
+"""Component numbers of the degrees of freedom of a node: contact wire, messenger wire and, with
+twin contact wires, the second contact wire (six components per node instead of four)."""
+
+
+def contact_wire_components(wire: int) -> tuple[int, int]:
+    """Components (w, theta) of contact wire ``wire`` (0 or 1)."""
+    return (CW_W, CW_THETA) if wire == 0 else (CW2_W, CW2_THETA)
+
+
+def component_count(catenary: Catenary) -> int:
+    """Components per node: 4, or 6 with twin contact wires."""
+    return 4 if catenary.contact_wire_count == 1 else 6
 
 
 @dataclass(frozen=True)

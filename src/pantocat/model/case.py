@@ -108,8 +108,9 @@ class Sensor(FrozenModel):
                          "digits, '-', '_', '.').", min_length=1, max_length=64,
                          pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
     position: float = quantity(unit="m", description="Position along the line.", ge=0)
-    wire: Literal["contact", "messenger"] = quantity(
-        "contact", unit="-", description="The wire the sensor is on.")
+    wire: Literal["contact", "messenger", "contact2"] = quantity(
+        "contact", unit="-", description="The wire the sensor is on (contact2: the second of "
+        "twin contact wires).")
 
 
 class Train(FrozenModel):
@@ -285,6 +286,10 @@ def check_case(case: Case) -> None:
             "within ±1000 N (the law takes v in m/s)"))
     seen: dict[str, int] = {}
     for i, sensor in enumerate(case.sensors):
+        if sensor.wire == "contact2" and cat.contact_wire_count != 2:
+            errors.append(CaseError(f"sensors[{i}].wire", sensor.wire,
+                                    "'contact' or 'messenger': the catenary has one contact wire "
+                                    "(contact2 needs catenary.contact_wire_count = 2)"))
         if sensor.position > length:
             errors.append(CaseError(f"sensors[{i}].position", sensor.position,
                                     f"must be in [0, {length:g}] m (the line)"))
@@ -298,7 +303,8 @@ def check_case(case: Case) -> None:
     from pantocat.dynamics.pantograph import pantograph_dof_count
 
     n_panto = len(case.train.pantograph_distances)
-    n_contacts = n_panto * len(strip_offsets)
+    n_contacts = n_panto * len(strip_offsets) * cat.contact_wire_count
+    n_droppers *= cat.contact_wire_count
     record_bytes = n_samples * (12 * n_droppers + 8 * n_supports
                                 + 24 * n_panto * pantograph_dof_count(panto) + 16 * n_contacts
                                 + 24 + 16 * len(case.sensors))

@@ -193,12 +193,20 @@ class MeasuredGeometry(FrozenModel):
 
 
 class Catenary(FrozenModel):
-    """A simple catenary: one contact wire hung from one messenger wire by droppers."""
+    """A simple catenary: one contact wire (or two, side by side) hung from one messenger wire
+    by droppers."""
 
     name: str = quantity("", unit="-", description="Free-text name of the catenary.")
     spans: tuple[Span, ...] = quantity(unit="-", description="Spans in order along the line.",
                                        min_length=1)
-    contact_wire: Wire = quantity(unit="-", description="Contact wire.")
+    contact_wire: Wire = quantity(unit="-", description="Contact wire (each of them, with two).")
+    contact_wire_count: Literal[1, 2] = quantity(
+        1, unit="-", description="Number of contact wires: 2 for twin contact wires side by side "
+        "(the CA-220 of seed 002), both at the same heights, each on its own dropper at every "
+        "dropper position and its own steady arm, both touched by the pantograph.")
+    contact_wire_spacing: float = quantity(
+        0.04, unit="m", description="Lateral distance between twin contact wires (their centre "
+        "line follows the stagger); unused with one wire.", gt=0, le=0.3)
     messenger_wire: Wire = quantity(unit="-", description="Messenger (catenary) wire.")
     droppers: Droppers = quantity(unit="-", description="Dropper properties.")
     steady_arm: SteadyArm = quantity(unit="-", description="Steady arm at every support.")

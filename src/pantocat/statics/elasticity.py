@@ -41,7 +41,10 @@ def elasticity(system: CatenarySystem, positions: NDArray[np.float64],
     """Static uplift per unit force at ``positions`` [m] under an upward force ``force`` [N]."""
     solver = StaticSolver(system)
     uplift = np.empty(len(positions))
+    wires = range(system.contact_wire_dof.shape[0])
     for i, x in enumerate(positions):
         state = solver.solve(float(x), force=force)
-        uplift[i] = contact_load_vector(system, float(x)) @ state.displacement
+        # twin contact wires share the force; their mean uplift
+        uplift[i] = np.mean([contact_load_vector(system, float(x), w) @ state.displacement
+                             for w in wires])
     return Elasticity(np.asarray(positions, dtype=float), uplift, float(force))

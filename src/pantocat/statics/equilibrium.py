@@ -26,7 +26,6 @@ from pantocat.errors import CaseError, SimulationError
 from pantocat.fem.assembly import CatenarySystem
 from pantocat.fem.banded import cho_solve, cholesky
 from pantocat.fem.elements.beam_tensioned import hermite_shape_functions
-from pantocat.fem.mesh import CW_THETA, CW_W
 
 _MAX_ITERATIONS = 200
 
@@ -62,23 +61,25 @@ def take(vector: NDArray[np.float64], dofs: NDArray[np.int64]) -> NDArray[np.flo
     return np.where(dofs >= 0, vector[np.maximum(dofs, 0)], 0.0)
 
 
-def contact_wire_element(system: CatenarySystem, x: float
+def contact_wire_element(system: CatenarySystem, x: float, wire: int = 0
                          ) -> tuple[list[int], NDArray[np.float64], NDArray[np.float64]]:
-    """The contact-wire element at x [m]: its 4 free DOFs (-1 if fixed), the Hermite shape
-    functions at x and the element's static nodal values (height [m], slope)."""
+    """The element of contact wire ``wire`` at x [m]: its 4 free DOFs (-1 if fixed), the Hermite
+    shape functions at x and the element's static nodal values (height [m], slope; the same for
+    twin wires)."""
     mesh = system.mesh
     e = mesh.element_at(x)
     length = mesh.node_x[e + 1] - mesh.node_x[e]
     shape = hermite_shape_functions((x - mesh.node_x[e]) / length, length)
-    dofs = [int(system.dof_of[e, CW_W]), int(system.dof_of[e, CW_THETA]),
-            int(system.dof_of[e + 1, CW_W]), int(system.dof_of[e + 1, CW_THETA])]
+    wire_dof = system.contact_wire_dof[wire]
+    dofs = [int(wire_dof[e, 0]), int(wire_dof[e, 1]), int(wire_dof[e + 1, 0]),
+            int(wire_dof[e + 1, 1])]
     static = system.contact_wire_static[e:e + 2].ravel()
     return dofs, shape, static
 
 
-def contact_load_vector(system: CatenarySystem, x: float) -> NDArray[np.float64]:
-    """Consistent nodal load N(x) of a unit upward point force on the contact wire at x [m]."""
-    dofs, shape, _ = contact_wire_element(system, x)
+def contact_load_vector(system: CatenarySystem, x: float, wire: int = 0) -> NDArray[np.float64]:
+    """Consistent nodal load N(x) of a unit upward point force on contact wire ``wire`` at x [m]."""
+    dofs, shape, _ = contact_wire_element(system, x, wire)
     load = np.zeros(system.n_dofs)
     for dof, value in zip(dofs, shape, strict=True):
         if dof >= 0:
@@ -106,6 +107,8 @@ class PantographContact:
         Penalty stiffness of every contact point [N/m] (seed 002 eq 14).
     positions
         Position of each contact point along the line [m], shape (P,).
+    wires
+        Contact wire each point touches (0, or 1 with twin wires), shape (P,).
     weights
         Row c gives the vertical displacement of contact point c from the pantograph DOFs
         (``weights[c] @ u``), shape (P, n).
@@ -117,6 +120,7 @@ class PantographContact:
     force: NDArray[np.float64]
     contact_stiffness: float
     positions: NDArray[np.float64]
+    wires: NDArray[np.int64]
     weights: NDArray[np.float64]
     pantograph_of_contact: NDArray[np.int64]
 
@@ -154,21 +158,25 @@ class StaticSolver:
 
     def solve(self, x: float, force: float) -> StaticState:
         """Equilibrium under a prescribed upward point force ``force`` [N] on the contact wire
-        at x [m] (elasticity, the moving-load problem)."""
-        return self._solve(np.array([float(x)]), prescribed=float(force))
+        at x [m] (elasticity, the moving-load problem); twin contact wires share it equally."""
+        n_wires = self.system.contact_wire_dof.shape[0]
+        return self._solve(np.full(n_wires, float(x)), np.arange(n_wires),
+                           prescribed=float(force) / n_wires)
 
     def solve_pantographs(self, contact: PantographContact) -> StaticState:
         """Equilibrium of the catenary and the raised pantographs of ``contact``: the contact
         forces are part of the solution, each contact point in contact or not (active set)."""
-        return self._solve(contact.positions, contact=contact)
+        return self._solve(contact.positions, contact.wires, contact=contact)
 
-    def _solve(self, positions: NDArray[np.float64], prescribed: float | None = None,
-               contact: PantographContact | None = None) -> StaticState:
+    def _solve(self, positions: NDArray[np.float64], wires: NDArray[np.int64],
+               prescribed: float | None = None, contact: PantographContact | None = None
+               ) -> StaticState:
         system = self.system
         drop = system.droppers
         slack_modelled = drop.compression_ratio < 1.0
         n_c = positions.size
-        loads = np.column_stack([contact_load_vector(system, float(x)) for x in positions])
+        loads = np.column_stack([contact_load_vector(system, float(x), int(w))
+                                 for x, w in zip(positions, wires, strict=True)])
         contact_columns = cho_solve(self._factor, loads)
         compliance = loads.T @ contact_columns  # (P, P) wire displacement per unit force
         columns = self.dropper_columns if slack_modelled else np.zeros((system.n_dofs, 0))

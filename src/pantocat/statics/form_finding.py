@@ -13,6 +13,10 @@ lengths such that the contact wire hangs exactly at its target heights at the dr
    ``L_d = (z_mw - z_cw) / (1 + f_d / EA)``, or ``L_d = (z_mw - z_cw) - f_d / k_d`` for a given
    spring rate k_d.
 
+Twin contact wires hang at the same targets, each on its own droppers: each carries what one
+wire alone would, and the messenger wire the droppers of both (the configuration's dropper arrays
+are per dropper position, the same for either wire).
+
 The wire statics are linear (tensioned beams under small slopes), the same theory as the dynamic
 model, so the assembled system is in exact equilibrium at this configuration. A dropper would
 have to push (negative force) or be shorter than zero when the geometry is impossible; both are
@@ -35,7 +39,7 @@ from pantocat.fem.assembly import (
     wire_gravity_load,
     wire_stiffness_sparse,
 )
-from pantocat.fem.mesh import CW_W, MW_W, LineMesh
+from pantocat.fem.mesh import MW_W, LineMesh, component_count, contact_wire_components
 from pantocat.model.catenary import Catenary
 
 _DROPPER_WEIGHT_ITERATIONS = 20
@@ -135,7 +139,6 @@ def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
     gravity_cw = wire_gravity_load(node_x, catenary.contact_wire.mass_per_length).ravel()
     gravity_mw = wire_gravity_load(node_x, catenary.messenger_wire.mass_per_length).ravel()
     gravity_cw[2 * dropper_nodes] -= droppers.clamp_mass_contact_wire * GRAVITY
-    gravity_mw[2 * dropper_nodes] -= droppers.clamp_mass_messenger_wire * GRAVITY
 
     prescribed_cw = np.concatenate([2 * support_nodes, 2 * dropper_nodes])
     values_cw = np.concatenate([support_cw, targets])
@@ -153,7 +156,9 @@ def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
         support_force_cw = reactions_cw[~is_dropper]
 
         load_mw = gravity_mw.copy()
-        load_mw[2 * dropper_nodes] -= half_weight + dropper_force
+        # every contact wire hangs on its own droppers, each with its clamp on the messenger
+        load_mw[2 * dropper_nodes] -= catenary.contact_wire_count * (
+            half_weight + dropper_force + droppers.clamp_mass_messenger_wire * GRAVITY)
         z_mw, support_force_mw = _solve_prescribed(k_mw, load_mw, 2 * support_nodes, support_mw)
 
         gap = z_mw[2 * dropper_nodes] - z_cw[2 * dropper_nodes]
@@ -228,41 +233,56 @@ def static_shape(catenary: Catenary, mesh: LineMesh,
     """
     n = mesh.n_nodes
     droppers = catenary.droppers
-    n_d = mesh.dropper_nodes.size
+    c = component_count(catenary)
+    n_wires = catenary.contact_wire_count
 
-    load = np.zeros(4 * n)
+    load = np.zeros(c * n)
     gw_cw = wire_gravity_load(mesh.node_x, catenary.contact_wire.mass_per_length)
     gw_mw = wire_gravity_load(mesh.node_x, catenary.messenger_wire.mass_per_length)
-    load[0::4], load[1::4] = gw_cw[:, 0], gw_cw[:, 1]
-    load[2::4], load[3::4] = gw_mw[:, 0], gw_mw[:, 1]
-    cw = 4 * mesh.dropper_nodes + CW_W
-    mw = 4 * mesh.dropper_nodes + MW_W
-    half_weight = 0.5 * droppers.mass_per_length * configuration.dropper_length * GRAVITY
-    load[cw] -= droppers.clamp_mass_contact_wire * GRAVITY + half_weight
-    load[mw] -= droppers.clamp_mass_messenger_wire * GRAVITY + half_weight
-    support_cw = 4 * mesh.support_nodes + CW_W
-    support_mw = 4 * mesh.support_nodes + MW_W
+    load[MW_W::c], load[MW_W + 1::c] = gw_mw[:, 0], gw_mw[:, 1]
     design_cw = support_heights(catenary, mesh)
     design_mw = design_cw + catenary.system_height
-    load[support_cw] += catenary.steady_arm.stiffness * design_cw + configuration.steady_arm_force
+    half_weight = 0.5 * droppers.mass_per_length * configuration.dropper_length * GRAVITY
+    mw = np.tile(c * mesh.dropper_nodes + MW_W, n_wires)
+    cw = np.concatenate([c * mesh.dropper_nodes + contact_wire_components(w)[0]
+                         for w in range(n_wires)])
+    fixed = []
+    fixed_values = []
+    for wire in range(n_wires):
+        w_comp, theta_comp = contact_wire_components(wire)
+        load[w_comp::c], load[theta_comp::c] = gw_cw[:, 0], gw_cw[:, 1]
+        dropper_w = c * mesh.dropper_nodes + w_comp
+        load[dropper_w] -= droppers.clamp_mass_contact_wire * GRAVITY + half_weight
+        np.subtract.at(load, c * mesh.dropper_nodes + MW_W,
+                       droppers.clamp_mass_messenger_wire * GRAVITY + half_weight)
+        support_w = c * mesh.support_nodes + w_comp
+        load[support_w] += (catenary.steady_arm.stiffness * design_cw
+                            + configuration.steady_arm_force)
+        fixed += [support_w[0], support_w[-1]]
+        fixed_values += [design_cw[0], design_cw[-1]]
+    support_mw = c * mesh.support_nodes + MW_W
     load[support_mw] += (catenary.messenger_support.stiffness * design_mw
                          + configuration.messenger_support_force)
-    spring_term = configuration.dropper_stiffness * configuration.dropper_length
-
-    fixed = np.array([support_cw[0], support_cw[-1], support_mw[0], support_mw[-1]])
-    fixed_values = np.array([design_cw[0], design_cw[-1], design_mw[0], design_mw[-1]])
-    taut = np.ones(n_d, dtype=bool)
+    spring_term = np.tile(configuration.dropper_stiffness * configuration.dropper_length, n_wires)
+    stiffness = np.tile(configuration.dropper_stiffness, n_wires)
+    length = np.tile(configuration.dropper_length, n_wires)
+    fixed += [support_mw[0], support_mw[-1]]
+    fixed_values += [design_mw[0], design_mw[-1]]
+    order = np.argsort(fixed)
+    fixed_dofs = np.asarray(fixed)[order]
+    fixed_z = np.asarray(fixed_values)[order]
+    taut = np.ones(mw.size, dtype=bool)
     for _ in range(_SLACK_ITERATIONS):
         rows, cols, k_vals, _ = full_catenary_triplets(
             catenary, mesh, configuration.dropper_stiffness, configuration.dropper_length, taut)
-        k = scipy.sparse.csr_matrix((k_vals, (rows, cols)), shape=(4 * n, 4 * n))
+        k = scipy.sparse.csr_matrix((k_vals, (rows, cols)), shape=(c * n, c * n))
         rhs = load.copy()
-        rhs[mw] += np.where(taut, spring_term, 0.0)
-        rhs[cw] -= np.where(taut, spring_term, 0.0)
-        z, _ = _solve_prescribed(k, rhs, fixed, fixed_values)
-        tension = configuration.dropper_stiffness * (z[mw] - z[cw] - configuration.dropper_length)
+        np.add.at(rhs, mw, np.where(taut, spring_term, 0.0))
+        np.subtract.at(rhs, cw, np.where(taut, spring_term, 0.0))
+        z, _ = _solve_prescribed(k, rhs, fixed_dofs, fixed_z)
+        tension = stiffness * (z[mw] - z[cw] - length)
         new_taut = tension >= 0.0
         if np.array_equal(new_taut, taut):
             break
         taut = new_taut
-    return z[0::4].copy(), z[2::4].copy()
+    return z[0::c].copy(), z[MW_W::c].copy()
