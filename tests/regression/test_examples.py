@@ -103,8 +103,8 @@ def test_fokstua_example_reproduces_the_trends_of_seed_001_table_4(
         # 001's sigma is 0.8-1.8 % larger than its interface force's)
         inertia = ours["connector_inertia"]
         assert inertia["std_N"] == pytest.approx(raw["std_N"], rel=1e-3)
-        # plausibility: sigma within a factor 1.5 of seed 001's (see docs/fokstua.md)
-        assert 1 / 1.5 < raw["std_N"] / ref["interface"][1] < 1.5
+        # sigma of the contact force within 10 % of seed 001's (measured: 2.7-4.5 % below)
+        assert raw["std_N"] == pytest.approx(ref["interface"][1], rel=0.1)
     for pantograph in ("wbl85", "wbl88"):
         slow, fast = by_key[(pantograph, 80.0)], by_key[(pantograph, 130.0)]
         # the spread grows with speed, and so does the effect of the filter

@@ -115,3 +115,33 @@ def test_catenary_spikes_are_short(catenary_effective_matrix: NDArray[np.float64
     windows = [w.shape[0] for w in parts.spike_left + parts.spike_right if w.size]
     assert len(windows) == 2 * (CHAINS - 1)
     assert max(windows) < 200
+
+
+@pytest.mark.parametrize("kd", [3, 7, 9])
+def test_partitioned_equals_lapack_for_other_bandwidths(kd: int) -> None:
+    """Twin and stitch wires widen the band (kd 7 to 9): the generic four-chain sweep."""
+    rng = np.random.default_rng(kd)
+    n = 2000
+    lower = random_spd_band(rng, n, kd)
+    b = rng.standard_normal(n)
+    assert rel_err(compiled_solve(lower, b), lapack_solve(lower, b)) < RTOL
+
+
+def test_ellpack_mass_product_equals_the_band_product() -> None:
+    """Layouts without the two-wire pattern multiply by M through ELLPACK rows."""
+    rng = np.random.default_rng(3)
+    n, kd = 600, 7
+    lower = random_spd_band(rng, n, kd)
+    lower[2:5] = 0.0  # a sparse band, like a mass matrix
+    factor = scipy.linalg.cholesky_banded(lower, lower=True)
+    op = kernels.linear_operator(factor, lower, np.zeros(13))
+    assert op.ell_values.shape[0] == n
+    x = rng.standard_normal(n)
+    out = np.zeros(n)
+    kernels.mass_product(op, x, out)
+    dense = np.zeros((n, n))
+    for k in range(kd + 1):
+        idx = np.arange(n - k)
+        dense[idx + k, idx] = lower[k, : n - k]
+        dense[idx, idx + k] = lower[k, : n - k]
+    np.testing.assert_allclose(out, dense @ x, rtol=1e-12, atol=1e-12)

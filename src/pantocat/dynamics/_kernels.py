@@ -57,6 +57,11 @@ class LinearOperator(NamedTuple):
     sparse_values: NDArray[np.float64]  # (n, 6)
     sparse_offsets: NDArray[np.int64]  # (2, 6)
     sparse_rows: NDArray[np.int64]  # (2,) the run [lo, hi)
+    # Layouts without that pattern (twin contact wires, stitch wires) store every row's
+    # nonzeros instead (ELLPACK): value ell_values[i, k] at column ell_columns[i, k]; empty
+    # (0 rows) when the run above is used.
+    ell_values: NDArray[np.float64]  # (n, w)
+    ell_columns: NDArray[np.int32]  # (n, w)
     coef: NDArray[np.float64]  # Newmark / HHT / Rayleigh coefficients, see indices above
     # The partitioned factor of S (pantocat.fem.partitioned) used by cholesky_solve_inplace; the
     # part arrays are empty when the matrix is too small to partition. Parts' factors are scaled
@@ -105,7 +110,11 @@ def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.fl
         mass_rows[: n - k, kd + k] = mass_lower[k, : n - k]  # M[i, i + k]
         mass_rows[k:, kd - k] = mass_lower[k, : n - k]  # M[i, i - k]
     values, offsets, run = _sparse_rows(mass_rows)
-    parts = partition(s_lower) if s_lower is not None and kd == 5 else None
+    if run[1] > run[0]:
+        ell_values, ell_columns = np.zeros((0, 1)), np.zeros((0, 1), dtype=np.int32)
+    else:
+        ell_values, ell_columns = _ell_rows(mass_rows)
+    parts = partition(s_lower) if s_lower is not None else None
     if parts is None:
         empty_i = np.zeros(0, dtype=np.int64)
         chain = (forward[:0], backward[:0], inv_diag[:0], empty_i, empty_i.copy(),
@@ -126,8 +135,24 @@ def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.fl
                  parts.part_length.astype(np.int64), parts.coupling_left, parts.coupling_right,
                  parts.separator_inverse, np.zeros(parts.separator_inverse.shape[0]), meta,
                  np.concatenate(chunks))
-    return LinearOperator(forward, backward, inv_diag, mass_rows, values, offsets, run, coef,
-                          *chain)
+    return LinearOperator(forward, backward, inv_diag, mass_rows, values, offsets, run,
+                          ell_values, ell_columns, coef, *chain)
+
+
+def _ell_rows(mass_rows: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
+    """ELLPACK storage of the band rows ``mass_rows`` (see :class:`LinearOperator`): each row's
+    nonzeros and their columns, padded with zeros at the row's own column."""
+    n, width = mass_rows.shape
+    kd = (width - 1) // 2
+    nonzero = mass_rows != 0.0
+    w = max(1, int(nonzero.sum(axis=1).max(initial=1)))
+    values = np.zeros((n, w))
+    columns = np.repeat(np.arange(n, dtype=np.int32)[:, None], w, axis=1)
+    for i in range(n):
+        ks = np.flatnonzero(nonzero[i])
+        values[i, :ks.size] = mass_rows[i, ks]
+        columns[i, :ks.size] = i + ks - kd
+    return values, columns
 
 
 def _sparse_rows(mass_rows: NDArray[np.float64]
@@ -320,6 +345,16 @@ def mass_product(op: LinearOperator, x: NDArray[np.float64], out: NDArray[np.flo
     (all of it through :func:`band_matvec` when the run is empty)."""
     n = x.size
     lo, hi = op.sparse_rows[0], op.sparse_rows[1]
+    if op.ell_values.shape[0] == n:
+        values, columns = op.ell_values, op.ell_columns
+        w = values.shape[1]
+        for row in range(n):
+            i = uint64(row)
+            acc = 0.0
+            for k in range(w):
+                acc += values[i, k] * x[uint64(columns[i, k])]
+            out[i] = acc
+        return
     if hi <= lo:
         band_matvec(op.mass_rows, x, out)
         return
@@ -498,13 +533,65 @@ def _four_chains(fwd: NDArray[np.float64], bwd: NDArray[np.float64], inv: NDArra
         w5, w4, w3, w2, w1 = w4, w3, w2, w1, x
 
 
+@njit(cache=True, fastmath={"contract"})
+def _four_chains_any_kd(fwd: NDArray[np.float64], bwd: NDArray[np.float64],
+                        inv: NDArray[np.float64], starts: NDArray[np.int64],
+                        lengths: NDArray[np.int64], b: NDArray[np.float64]) -> None:
+    """:func:`_four_chains` for any half-bandwidth (twin or stitch wires): the four parts'
+    rows interleaved, without the register rolling of the kd = 5 version."""
+    kd = fwd.shape[1] - 1
+    m = lengths.min()
+    for t in range(m):
+        for j in range(4):
+            r = uint64(starts[j] + t)
+            s = b[r] * inv[r]
+            for k in range(min(kd, t), 0, -1):
+                s -= fwd[r, k] * b[r - uint64(k)]
+            b[r] = s
+    for j in range(4):
+        for t in range(m, lengths[j]):
+            _chain_row_forward_kd(fwd, inv, b, starts[j] + t, t, kd)
+    for j in range(4):  # backward: t counts rows from the part's end
+        last = starts[j] + lengths[j] - 1
+        for t in range(lengths[j] - m):
+            _chain_row_backward_kd(bwd, inv, b, last - t, t, kd)
+    for t in range(m):
+        for j in range(4):
+            u = lengths[j] - m + t
+            r = uint64(starts[j] + lengths[j] - 1 - u)
+            s = b[r] * inv[r]
+            for k in range(min(kd, u), 0, -1):
+                s -= bwd[r, k] * b[r + uint64(k)]
+            b[r] = s
+
+
+@njit(cache=True, inline="always")
+def _chain_row_forward_kd(fwd, inv, b, r, t, kd):
+    s = b[r] * inv[r]
+    for k in range(min(kd, t), 0, -1):
+        s -= fwd[r, k] * b[r - k]
+    b[r] = s
+
+
+@njit(cache=True, inline="always")
+def _chain_row_backward_kd(bwd, inv, b, r, t, kd):
+    s = b[r] * inv[r]
+    for k in range(min(kd, t), 0, -1):
+        s -= bwd[r, k] * b[r + k]
+    b[r] = s
+
+
 @njit(cache=True)
 def _partitioned_solve(op: LinearOperator, b: NDArray[np.float64]) -> None:
     """b = S⁻¹ b by the partitioned factor (see :mod:`pantocat.fem.partitioned`)."""
     starts, lengths = op.part_start, op.part_length
-    _four_chains(op.chain_forward, op.chain_backward, op.chain_inv_diag, starts, lengths, b)
-    n_sep = starts.size - 1
     kd = op.coupling_left.shape[1]
+    if kd == 5:
+        _four_chains(op.chain_forward, op.chain_backward, op.chain_inv_diag, starts, lengths, b)
+    else:
+        _four_chains_any_kd(op.chain_forward, op.chain_backward, op.chain_inv_diag, starts,
+                            lengths, b)
+    n_sep = starts.size - 1
     g = op.separator_work
     for j in range(n_sep):
         end = starts[j] + lengths[j]

@@ -31,6 +31,7 @@ from pantocat.fem.mesh import (
     LineMesh,
     component_count,
     contact_wire_components,
+    stitch_components,
 )
 from pantocat.model.catenary import Catenary, Wire
 
@@ -108,6 +109,40 @@ def wire_band_matrices(
     return band_from_triplets(r, c, k_vals[mask], size), band_from_triplets(r, c, m_vals[mask], size)
 
 
+def upper_dropper_dofs(catenary: Catenary, mesh: LineMesh) -> NDArray[np.int64]:
+    """Full DOF number (c node + component) of each dropper position's upper end: the stitch
+    wire's displacement where the dropper hangs from one, else the messenger's."""
+    c = component_count(catenary)
+    upper = c * mesh.dropper_nodes + MW_W
+    if catenary.stitch_wire is not None:
+        on_stitch = mesh.dropper_on_stitch >= 0
+        upper[on_stitch] = c * mesh.dropper_nodes[on_stitch] + stitch_components(catenary)[0]
+    return upper
+
+
+def stitch_triplets(catenary: Catenary, mesh: LineMesh
+                    ) -> list[tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64],
+                                    NDArray[np.float64]]]:
+    """Triplets of every stitch wire's beam elements in the full numbering (c node +
+    component); its end nodes use the messenger's DOFs (clamped to it)."""
+    stitch = catenary.stitch_wire
+    if stitch is None:
+        return []
+    c = component_count(catenary)
+    w_comp, theta_comp = stitch_components(catenary)
+    wire = Wire(tension=stitch.tension, mass_per_length=stitch.mass_per_length,
+                bending_stiffness=stitch.bending_stiffness)
+    out = []
+    for first, last in mesh.stitch_nodes:
+        nodes = np.arange(first, last + 1)
+        dof_w = c * nodes + w_comp
+        dof_theta = c * nodes + theta_comp
+        dof_w[[0, -1]] = c * nodes[[0, -1]] + MW_W
+        dof_theta[[0, -1]] = c * nodes[[0, -1]] + MW_THETA
+        out.append(wire_triplets(mesh.node_x[first:last + 1], wire, dof_w, dof_theta))
+    return out
+
+
 @dataclass(frozen=True)
 class DropperTable:
     """Droppers of the assembled catenary (all arrays of shape (n_droppers,)).
@@ -118,7 +153,7 @@ class DropperTable:
 
     node: NDArray[np.int64]
     wire: NDArray[np.int64]  # the contact wire the dropper holds (0, or 1 with twin wires)
-    messenger_dof: NDArray[np.int64]
+    messenger_dof: NDArray[np.int64]  # upper end: the messenger's, or a stitch wire's, DOF
     contact_dof: NDArray[np.int64]
     stiffness: NDArray[np.float64]
     preload: NDArray[np.float64]
@@ -170,9 +205,24 @@ class CatenarySystem:
         return int(self.mass.shape[0] - 1)
 
 
-def catenary_dof_map(n_nodes: int, components: int = 4) -> NDArray[np.int64]:
-    """Free-DOF numbers of each (node, component); the end displacements of all wires are fixed."""
-    fixed = np.zeros((n_nodes, components), dtype=bool)
+def component_present(catenary: Catenary, mesh: LineMesh) -> NDArray[np.bool_]:
+    """Which (node, component) exist: every wire along the whole line, a stitch wire only
+    strictly between its ends (at its ends it is clamped to the messenger and uses the
+    messenger's DOFs). Shape (n_nodes, :func:`component_count`)."""
+    present = np.ones((mesh.n_nodes, component_count(catenary)), dtype=bool)
+    if catenary.stitch_wire is not None:
+        w_comp, theta_comp = stitch_components(catenary)
+        present[:, [w_comp, theta_comp]] = False
+        for first, last in mesh.stitch_nodes:
+            present[first + 1:last, [w_comp, theta_comp]] = True
+    return present
+
+
+def catenary_dof_map(present: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """Free-DOF numbers of each (node, component) that exists (``present``), -1 elsewhere and
+    where fixed: the end displacements of all wires are fixed (anchored)."""
+    n_nodes, components = present.shape
+    fixed = ~present
     fixed[[0, -1], 0::2] = True  # the w components
     dof_of = np.full((n_nodes, components), -1, dtype=np.int64)
     dof_of[~fixed] = np.arange(int((~fixed).sum()))
@@ -214,7 +264,9 @@ def full_catenary_triplets(
 
     dropper = catenary.droppers
     n_d = mesh.dropper_nodes.size
-    mw = c * mesh.dropper_nodes + MW_W
+    for r, cc, kv, mv in stitch_triplets(catenary, mesh):
+        add(r, cc, kv, mv)
+    mw = upper_dropper_dofs(catenary, mesh)
     supports = mesh.support_nodes
     ones = np.ones(supports.size)
     for wire in wires:
@@ -243,7 +295,7 @@ def assemble_catenary(
     rows, cols, k_vals, m_vals = full_catenary_triplets(
         catenary, mesh, configuration.dropper_stiffness, configuration.dropper_length
     )
-    dof_of = catenary_dof_map(mesh.n_nodes, component_count(catenary))
+    dof_of = catenary_dof_map(component_present(catenary, mesh))
     free = dof_of.ravel()
     mask = (free[rows] >= 0) & (free[cols] >= 0)
     r, c = free[rows[mask]], free[cols[mask]]
@@ -258,7 +310,7 @@ def assemble_catenary(
     droppers = DropperTable(
         node=np.tile(mesh.dropper_nodes, n_wires),
         wire=np.repeat(np.arange(n_wires, dtype=np.int64), mesh.dropper_nodes.size),
-        messenger_dof=np.tile(dof_of[mesh.dropper_nodes, MW_W], n_wires),
+        messenger_dof=np.tile(free[upper_dropper_dofs(catenary, mesh)], n_wires),
         contact_dof=contact_wire_dof[:, mesh.dropper_nodes, 0].ravel(),
         stiffness=np.tile(configuration.dropper_stiffness, n_wires),
         preload=np.tile(configuration.dropper_force, n_wires),

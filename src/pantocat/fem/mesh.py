@@ -26,9 +26,17 @@ def contact_wire_components(wire: int) -> tuple[int, int]:
     return (CW_W, CW_THETA) if wire == 0 else (CW2_W, CW2_THETA)
 
 
+def stitch_components(catenary: Catenary) -> tuple[int, int]:
+    """Components (w, theta) of the stitch wires: after the contact and messenger wires'."""
+    first = 4 if catenary.contact_wire_count == 1 else 6
+    return first, first + 1
+
+
 def component_count(catenary: Catenary) -> int:
-    """Components per node: 4, or 6 with twin contact wires."""
-    return 4 if catenary.contact_wire_count == 1 else 6
+    """Components per node: 4, +2 with twin contact wires, +2 with stitch wires (a component
+    absent at a node, e.g. a stitch wire away from the supports, has no DOF there)."""
+    return (4 + (2 if catenary.contact_wire_count == 2 else 0)
+            + (2 if catenary.stitch_wire is not None else 0))
 
 
 @dataclass(frozen=True)
@@ -45,12 +53,19 @@ class LineMesh:
         Node index of every dropper, in line order, shape (n_droppers,).
     dropper_span
         Span index (0-based) of every dropper, shape (n_droppers,).
+    stitch_nodes
+        First and last node of every stitch wire (its ends on the messenger), shape
+        (n_stitch, 2); empty without stitch wires.
+    dropper_on_stitch
+        Index of the stitch wire each dropper hangs from, -1 for the messenger wire.
     """
 
     node_x: NDArray[np.float64]
     support_nodes: NDArray[np.int64]
     dropper_nodes: NDArray[np.int64]
     dropper_span: NDArray[np.int64]
+    stitch_nodes: NDArray[np.int64]
+    dropper_on_stitch: NDArray[np.int64]
 
     @property
     def n_nodes(self) -> int:
@@ -83,6 +98,20 @@ def build_mesh(catenary: Catenary, element_length: float) -> LineMesh:
         key_x.append(offset)
         kinds.append(("support", span_index))
 
+    stitch = catenary.stitch_wire
+    stitch_ends: list[tuple[float, float]] = []
+    if stitch is not None:
+        inner_supports = catenary.support_positions[1:-1]
+        stitch_ends = [(x - stitch.length / 2, x + stitch.length / 2) for x in inner_supports]
+        for ends in stitch_ends:
+            for x in ends:
+                if not any(abs(x - k) < 1e-9 for k in key_x):
+                    key_x.append(x)
+                    kinds.append(("stitch", -1))
+        order = np.argsort(key_x, kind="stable")
+        key_x = [key_x[i] for i in order]
+        kinds = [kinds[i] for i in order]
+
     nodes = [0.0]
     support_nodes = [0]
     dropper_nodes: list[int] = []
@@ -92,12 +121,21 @@ def build_mesh(catenary: Catenary, element_length: float) -> LineMesh:
         nodes.extend(np.linspace(a, b, n_elements + 1)[1:].tolist())
         if kind == "support":
             support_nodes.append(len(nodes) - 1)
-        else:
+        elif kind == "dropper":
             dropper_nodes.append(len(nodes) - 1)
             dropper_span.append(span_index)
+    node_x = np.asarray(nodes)
+    stitch_nodes = np.array([[int(np.argmin(np.abs(node_x - a))), int(np.argmin(np.abs(node_x - b)))]
+                             for a, b in stitch_ends], dtype=np.int64).reshape(-1, 2)
+    dropper_x = node_x[np.asarray(dropper_nodes, dtype=np.int64)]
+    on_stitch = np.full(len(dropper_nodes), -1, dtype=np.int64)
+    for i, (a, b) in enumerate(stitch_ends):
+        on_stitch[(dropper_x > a + 1e-9) & (dropper_x < b - 1e-9)] = i
     return LineMesh(
-        node_x=np.asarray(nodes),
+        node_x=node_x,
         support_nodes=np.asarray(support_nodes, dtype=np.int64),
         dropper_nodes=np.asarray(dropper_nodes, dtype=np.int64),
         dropper_span=np.asarray(dropper_span, dtype=np.int64),
+        stitch_nodes=stitch_nodes,
+        dropper_on_stitch=on_stitch,
     )

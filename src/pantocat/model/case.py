@@ -266,6 +266,12 @@ def check_case(case: Case) -> None:
             "statistics.section", list(stats.section),
             f"must be at least 10 samples long ({10 * sample_length:.3g} m at this speed and "
             "sampling)"))
+    stitch = cat.stitch_wire
+    if stitch is not None and stitch.length >= min(cat.span_lengths):
+        errors.append(CaseError(
+            "catenary.stitch_wire.length", stitch.length,
+            f"must be < the shortest span ({min(cat.span_lengths):g} m): the stitch wires of "
+            "neighbouring supports may not meet"))
     geometry = cat.measured_geometry
     if geometry is not None and not (geometry.position[0] <= 1e-6
                                      and geometry.position[-1] >= length - 1e-6):

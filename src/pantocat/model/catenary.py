@@ -192,6 +192,25 @@ class MeasuredGeometry(FrozenModel):
         return stagger
 
 
+class StitchWire(FrozenModel):
+    """A stitch (Y) wire at every support between the line ends (seed 001 §2.1).
+
+    The wire runs along the track, centred on the support, with its two ends clamped to the
+    messenger wire; the droppers strictly between its ends hang from it instead of from the
+    messenger, which softens the line at the supports. Its tension sets its sag (seed 001:
+    "small variations in the tension force results in large variations in the vertical
+    geometry").
+    """
+
+    length: float = quantity(unit="m", description="Length along the track, centred on each "
+                             "support.", gt=1, le=40)
+    tension: float = quantity(unit="N", description="Mechanical tension.", gt=0, le=2e4)
+    mass_per_length: float = quantity(unit="kg/m", description="Mass per unit length.", gt=0,
+                                      le=10)
+    bending_stiffness: float = quantity(5.0, unit="N·m²", description="Bending stiffness EI "
+                                        "(small: a stranded wire).", ge=0, le=1e4)
+
+
 class Catenary(FrozenModel):
     """A simple catenary: one contact wire (or two, side by side) hung from one messenger wire
     by droppers."""
@@ -234,6 +253,9 @@ class Catenary(FrozenModel):
         "supports, alternately +stagger and -stagger (zigzag, straight between supports); a "
         "measured stagger replaces it. It moves the contact point across the pan head's strips.",
         ge=0, le=0.6)
+    stitch_wire: StitchWire | None = quantity(
+        None, unit="-", description="Stitch (Y) wire at every support except the anchored line "
+        "ends (default: none, a simple catenary).")
     measured_geometry: MeasuredGeometry | None = quantity(
         None, unit="-", description="Measured contact-wire heights (and staggers) that replace "
         "the design heights as form-finding targets (default: the design geometry).")

@@ -7,8 +7,10 @@ lengths such that the contact wire hangs exactly at its target heights at the dr
 1. The contact wire alone, held at its target heights at the supports (steady arms) and at the
    droppers, under its own weight and the clamp masses (eq 12): the reactions at the dropper nodes
    are the dropper forces, those at the supports the steady-arm loads.
-2. The messenger wire alone, held at the supports at contact-wire height + system height, under its
-   own weight, the clamp masses and the dropper forces: its shape, and the messenger-support loads.
+2. The messenger wire alone (with its stitch wires, if any, clamped to it), held at the supports
+   at contact-wire height + system height, under its own weight, the clamp masses and the dropper
+   forces: its shape, and the messenger-support loads. Droppers near a support may hang from its
+   stitch wire, whose sag then sets their length.
 3. The dropper lengths from the distance between the wires (eq 13):
    ``L_d = (z_mw - z_cw) / (1 + f_d / EA)``, or ``L_d = (z_mw - z_cw) - f_d / k_d`` for a given
    spring rate k_d.
@@ -35,11 +37,21 @@ from numpy.typing import NDArray
 from pantocat.errors import CaseError, CaseErrors
 from pantocat.fem.assembly import (
     GRAVITY,
+    component_present,
     full_catenary_triplets,
+    stitch_triplets,
+    upper_dropper_dofs,
     wire_gravity_load,
     wire_stiffness_sparse,
+    wire_triplets,
 )
-from pantocat.fem.mesh import MW_W, LineMesh, component_count, contact_wire_components
+from pantocat.fem.mesh import (
+    MW_W,
+    LineMesh,
+    component_count,
+    contact_wire_components,
+    stitch_components,
+)
 from pantocat.model.catenary import Catenary
 
 _DROPPER_WEIGHT_ITERATIONS = 20
@@ -135,10 +147,9 @@ def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
     support_mw = support_cw + catenary.system_height
 
     k_cw = wire_stiffness_sparse(node_x, catenary.contact_wire)
-    k_mw = wire_stiffness_sparse(node_x, catenary.messenger_wire)
     gravity_cw = wire_gravity_load(node_x, catenary.contact_wire.mass_per_length).ravel()
-    gravity_mw = wire_gravity_load(node_x, catenary.messenger_wire.mass_per_length).ravel()
     gravity_cw[2 * dropper_nodes] -= droppers.clamp_mass_contact_wire * GRAVITY
+    k_up, gravity_up, mw_index, upper_index, support_index = _upper_wires(catenary, mesh)
 
     prescribed_cw = np.concatenate([2 * support_nodes, 2 * dropper_nodes])
     values_cw = np.concatenate([support_cw, targets])
@@ -155,13 +166,14 @@ def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
         dropper_force = reactions_cw[is_dropper]
         support_force_cw = reactions_cw[~is_dropper]
 
-        load_mw = gravity_mw.copy()
-        # every contact wire hangs on its own droppers, each with its clamp on the messenger
-        load_mw[2 * dropper_nodes] -= catenary.contact_wire_count * (
-            half_weight + dropper_force + droppers.clamp_mass_messenger_wire * GRAVITY)
-        z_mw, support_force_mw = _solve_prescribed(k_mw, load_mw, 2 * support_nodes, support_mw)
+        load_up = gravity_up.copy()
+        # every contact wire hangs on its own droppers, each with its clamp on the wire above
+        np.subtract.at(load_up, upper_index, catenary.contact_wire_count * (
+            half_weight + dropper_force + droppers.clamp_mass_messenger_wire * GRAVITY))
+        z_up, support_force_mw = _solve_prescribed(k_up, load_up, support_index, support_mw)
+        z_mw = z_up[mw_index]
 
-        gap = z_mw[2 * dropper_nodes] - z_cw[2 * dropper_nodes]
+        gap = z_up[upper_index] - z_cw[2 * dropper_nodes]
         if droppers.stiffness is not None:
             stiffness = np.full(dropper_nodes.size, droppers.stiffness)
             new_length = gap - dropper_force / stiffness
@@ -185,6 +197,51 @@ def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
         messenger_support_force=support_force_mw,
         contact_wire_target=targets,
     )
+
+
+def _upper_wires(catenary: Catenary, mesh: LineMesh
+                  ) -> tuple[scipy.sparse.csr_matrix, NDArray[np.float64], NDArray[np.int64],
+                             NDArray[np.int64], NDArray[np.int64]]:
+    """The messenger wire and the stitch wires clamped to it, alone: stiffness and gravity load
+    over their own DOFs, the index of the messenger's (w, theta) at every node (flattened, node
+    major), of each dropper position's upper end, and of the messenger at each support."""
+    n = mesh.n_nodes
+    c = component_count(catenary)
+    present = component_present(catenary, mesh)
+    upper = np.zeros((n, c), dtype=bool)
+    upper[:, [MW_W, MW_W + 1]] = True
+    if catenary.stitch_wire is not None:
+        comps = list(stitch_components(catenary))
+        upper[:, comps] = present[:, comps]
+    compact = np.full(n * c, -1, dtype=np.int64)
+    compact[upper.ravel()] = np.arange(int(upper.sum()))
+    size = int(upper.sum())
+    node = np.arange(n)
+    parts = [wire_triplets(mesh.node_x, catenary.messenger_wire, c * node + MW_W,
+                           c * node + MW_W + 1), *stitch_triplets(catenary, mesh)]
+    rows = compact[np.concatenate([p[0] for p in parts])]
+    cols = compact[np.concatenate([p[1] for p in parts])]
+    k_vals = np.concatenate([p[2] for p in parts])
+    stiffness = scipy.sparse.csr_matrix((k_vals, (rows, cols)), shape=(size, size))
+    load = np.zeros(size)
+    mw_load = wire_gravity_load(mesh.node_x, catenary.messenger_wire.mass_per_length)
+    load[compact[c * node + MW_W]] += mw_load[:, 0]
+    load[compact[c * node + MW_W + 1]] += mw_load[:, 1]
+    stitch = catenary.stitch_wire
+    if stitch is not None:
+        w_comp, theta_comp = stitch_components(catenary)
+        for first, last in mesh.stitch_nodes:
+            nodes = np.arange(first, last + 1)
+            dof_w = c * nodes + w_comp
+            dof_theta = c * nodes + theta_comp
+            dof_w[[0, -1]] = c * nodes[[0, -1]] + MW_W
+            dof_theta[[0, -1]] = c * nodes[[0, -1]] + MW_W + 1
+            sw_load = wire_gravity_load(mesh.node_x[first:last + 1], stitch.mass_per_length)
+            np.add.at(load, compact[dof_w], sw_load[:, 0])
+            np.add.at(load, compact[dof_theta], sw_load[:, 1])
+    mw_index = np.column_stack([compact[c * node + MW_W], compact[c * node + MW_W + 1]]).ravel()
+    return (stiffness, load, mw_index, compact[upper_dropper_dofs(catenary, mesh)],
+            compact[c * mesh.support_nodes + MW_W])
 
 
 def _check_geometry(
@@ -240,10 +297,17 @@ def static_shape(catenary: Catenary, mesh: LineMesh,
     gw_cw = wire_gravity_load(mesh.node_x, catenary.contact_wire.mass_per_length)
     gw_mw = wire_gravity_load(mesh.node_x, catenary.messenger_wire.mass_per_length)
     load[MW_W::c], load[MW_W + 1::c] = gw_mw[:, 0], gw_mw[:, 1]
+    _, up_load, _, _, _ = _upper_wires(catenary, mesh)
+    upper_present = np.zeros((n, c), dtype=bool)
+    upper_present[:, [MW_W, MW_W + 1]] = True
+    if catenary.stitch_wire is not None:
+        comps = list(stitch_components(catenary))
+        upper_present[:, comps] = component_present(catenary, mesh)[:, comps]
+    load[np.flatnonzero(upper_present.ravel())] = up_load  # messenger and stitch wires' weight
     design_cw = support_heights(catenary, mesh)
     design_mw = design_cw + catenary.system_height
     half_weight = 0.5 * droppers.mass_per_length * configuration.dropper_length * GRAVITY
-    mw = np.tile(c * mesh.dropper_nodes + MW_W, n_wires)
+    mw = np.tile(upper_dropper_dofs(catenary, mesh), n_wires)
     cw = np.concatenate([c * mesh.dropper_nodes + contact_wire_components(w)[0]
                          for w in range(n_wires)])
     fixed = []
@@ -253,7 +317,7 @@ def static_shape(catenary: Catenary, mesh: LineMesh,
         load[w_comp::c], load[theta_comp::c] = gw_cw[:, 0], gw_cw[:, 1]
         dropper_w = c * mesh.dropper_nodes + w_comp
         load[dropper_w] -= droppers.clamp_mass_contact_wire * GRAVITY + half_weight
-        np.subtract.at(load, c * mesh.dropper_nodes + MW_W,
+        np.subtract.at(load, upper_dropper_dofs(catenary, mesh),
                        droppers.clamp_mass_messenger_wire * GRAVITY + half_weight)
         support_w = c * mesh.support_nodes + w_comp
         load[support_w] += (catenary.steady_arm.stiffness * design_cw
@@ -268,6 +332,9 @@ def static_shape(catenary: Catenary, mesh: LineMesh,
     length = np.tile(configuration.dropper_length, n_wires)
     fixed += [support_mw[0], support_mw[-1]]
     fixed_values += [design_mw[0], design_mw[-1]]
+    absent = np.flatnonzero(~component_present(catenary, mesh).ravel())  # no DOF there
+    fixed += absent.tolist()
+    fixed_values += [0.0] * absent.size
     order = np.argsort(fixed)
     fixed_dofs = np.asarray(fixed)[order]
     fixed_z = np.asarray(fixed_values)[order]
