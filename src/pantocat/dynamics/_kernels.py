@@ -198,7 +198,7 @@ class ContactLine(NamedTuple):
 
     node_x: NDArray[np.float64]  # (n_nodes,) [m]
     cw_dof: NDArray[np.int64]  # (n_wires, n_nodes, 2) free DOF of (w, theta), -1 if fixed
-    cw_static: NDArray[np.float64]  # (n_nodes, 2) static height [m] and slope (every wire)
+    cw_static: NDArray[np.float64]  # (n_wires, n_nodes, 2) static height [m] and slope
     # [reference height, speed, x0, contact stiffness, moving force, column tolerance,
     #  1 if a prescribed force moves along the wire instead of the pantograph else 0]
     params: NDArray[np.float64]
@@ -998,8 +998,10 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
             length = line.node_x[e + 1] - line.node_x[e]
             _hermite((x - line.node_x[e]) / length, length, shape[c])
             _element_dofs(line, wire, e, dofs[c])
-            z0 = (shape[c, 0] * line.cw_static[e, 0] + shape[c, 1] * line.cw_static[e, 1]
-                  + shape[c, 2] * line.cw_static[e + 1, 0] + shape[c, 3] * line.cw_static[e + 1, 1])
+            z0 = (shape[c, 0] * line.cw_static[wire, e, 0]
+                  + shape[c, 1] * line.cw_static[wire, e, 1]
+                  + shape[c, 2] * line.cw_static[wire, e + 1, 0]
+                  + shape[c, 3] * line.cw_static[wire, e + 1, 1])
             if e != cached_element[c]:  # influence columns of the element's two nodes
                 needed[2 * c] = wire * n_nodes + e
                 needed[2 * c + 1] = wire * n_nodes + e + 1
@@ -1254,7 +1256,7 @@ def contact_wire_height_at(line: ContactLine, u: NDArray[np.float64], wire: int,
     for j in range(4):
         node = e + j // 2
         comp = j % 2
-        value = line.cw_static[node, comp]
+        value = line.cw_static[wire, node, comp]
         dof = line.cw_dof[wire, node, comp]
         if dof >= 0:
             value += u[dof]

@@ -88,7 +88,8 @@ def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.f
         loads = loads_at(x_ref)
         w_now = _weight_matrix(prepared, k)
         w_c = cho_solve(factor, loads)
-        z0 = np.array([static_contact_wire_height(system, x_ref + o) for o in offsets])
+        z0 = np.array([static_contact_wire_height(system, x_ref + o, int(w))
+                       for o, w in zip(offsets, prepared.points.wire, strict=True)])
         gap_free = ref + w_now @ up_free - z0 - loads.T @ u_free
         coupling = loads.T @ w_c + (0.0 if moving is not None else w_now @ sp_inv @ w_now.T)
         # a slack dropper also loses its stiffness-proportional damping ck k_d (g · v[n+1])

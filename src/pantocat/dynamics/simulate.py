@@ -93,6 +93,10 @@ class SharedSystem:
 
 def build_system(case: Case) -> tuple[CatenarySystem, StaticConfiguration]:
     """Mesh, form-find and assemble the catenary of ``case``."""
+    if case.catenary.overlap is not None:
+        from pantocat.fem.overlap import build_overlap_system
+
+        return build_overlap_system(case.catenary, case.run.element_length)
     mesh = build_mesh(case.catenary, case.run.element_length)
     configuration = form_find(case.catenary, mesh)
     return assemble_catenary(case.catenary, mesh, configuration), configuration
@@ -191,14 +195,14 @@ def contact_points(case: Case, n_steps: int
     catenary = case.catenary
     n_dof = pantograph_dof_count(panto)
     strip_offsets = panto.head.strip_offsets() if panto.head is not None else (0.0,)
-    n_wires = catenary.contact_wire_count
+    n_wires = catenary.contact_wires
     triples = [(p, s, w) for p in range(len(case.train.pantograph_distances))
                for s in range(len(strip_offsets)) for w in range(n_wires)]
     pairs = [(p, s) for p, s, _ in triples]
     wire = np.array([w for _, _, w in triples], dtype=np.int64)
     offset = np.array([strip_offsets[s] - case.train.pantograph_distances[p] for p, s in pairs])
-    # lateral offset of each wire from the stagger line: twin wires at -spacing/2, +spacing/2
-    wire_shift = (wire - (n_wires - 1) / 2.0) * catenary.contact_wire_spacing
+    # lateral offset of each wire from the stagger line: two wires at -/+ half their separation
+    wire_shift = (wire - (n_wires - 1) / 2.0) * catenary.contact_wire_separation
     table_dofs = []
     weights = []
     if panto.head is None:
@@ -266,11 +270,14 @@ def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem 
     if contact_wire_offset is not None:
         offset = contact_wire_offset_at_nodes(system.mesh.node_x, *contact_wire_offset)
         system = dataclasses.replace(system,
-                                     contact_wire_static=system.contact_wire_static + offset)
+                                     contact_wire_static=system.contact_wire_static + offset[None])
         solver = solver.with_system(system)
     coefficients = shared.coefficients
 
     n_wires = system.contact_wire_dof.shape[0]
+    if moving_force is not None and not system.shared_contact:
+        raise ValueError("a moving force runs on a line with one contact wire or twin wires, "
+                         "not through an overlap")
     line = kernels.ContactLine(
         node_x=system.mesh.node_x.copy(),
         cw_dof=np.ascontiguousarray(system.contact_wire_dof),

@@ -40,6 +40,9 @@ if TYPE_CHECKING:
 
 GRAVITY = 9.81
 """Acceleration of gravity [m/s²]."""
+ABSENT_HEIGHT = 100.0
+"""Static height [m] given to a contact wire where it does not exist: out of any pantograph's
+reach."""
 
 
 def wire_triplets(
@@ -175,13 +178,18 @@ class CatenarySystem:
     damping_alpha, damping_beta
         Rayleigh coefficients, C = alpha M + beta K.
     contact_wire_static
-        Static contact-wire height [m] and slope [-] at every node, shape (n_nodes, 2).
+        Static height [m] and slope [-] of every contact wire at every node, shape
+        (n_contact_wires, n_nodes, 2); far above the line (``ABSENT_HEIGHT``) where a wire
+        does not exist (beyond an overlap's anchor), so that no pantograph reaches it there.
     support_contact_dof
         Free DOF of the (first) contact wire's displacement at each support (-1 at the anchored
         ends).
     contact_wire_dof
         Free DOFs (w, theta) of each contact wire at every node, -1 where fixed; shape
         (n_contact_wires, n_nodes, 2).
+    shared_contact
+        True for twin contact wires (a point force on the line is shared by both), False for
+        an overlap (it acts on the lowest wire there).
     """
 
     mesh: LineMesh
@@ -195,6 +203,7 @@ class CatenarySystem:
     support_contact_dof: NDArray[np.int64]
     reference_height: float
     contact_wire_dof: NDArray[np.int64]
+    shared_contact: bool = True
 
     @property
     def n_dofs(self) -> int:
@@ -325,7 +334,7 @@ def assemble_catenary(
         damping_alpha=catenary.damping.alpha,
         damping_beta=catenary.damping.beta,
         droppers=droppers,
-        contact_wire_static=configuration.contact_wire.copy(),
+        contact_wire_static=np.repeat(configuration.contact_wire[None], n_wires, axis=0),
         support_contact_dof=contact_wire_dof[0, mesh.support_nodes, 0],
         reference_height=catenary.contact_wire_height,
         contact_wire_dof=contact_wire_dof,

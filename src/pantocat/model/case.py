@@ -266,6 +266,21 @@ def check_case(case: Case) -> None:
             "statistics.section", list(stats.section),
             f"must be at least 10 samples long ({10 * sample_length:.3g} m at this speed and "
             "sampling)"))
+    overlap = cat.overlap
+    if overlap is not None:
+        n_spans = len(cat.span_lengths)
+        last = n_spans - 1 - overlap.spans
+        if overlap.first_support > last:
+            errors.append(CaseError(
+                "catenary.overlap.first_support", overlap.first_support,
+                f"must be in [1, {last}]: each tension section keeps at least one span of its "
+                f"own ({n_spans} spans, {overlap.spans} in the overlap)"))
+        for name, used in (("contact_wire_count", cat.contact_wire_count == 2),
+                           ("stitch_wire", cat.stitch_wire is not None),
+                           ("measured_geometry", cat.measured_geometry is not None)):
+            if used:
+                errors.append(CaseError(f"catenary.{name}", "given",
+                                        "not available together with an overlap (yet)"))
     stitch = cat.stitch_wire
     if stitch is not None and stitch.length >= min(cat.span_lengths):
         errors.append(CaseError(
@@ -292,10 +307,10 @@ def check_case(case: Case) -> None:
             "within ±1000 N (the law takes v in m/s)"))
     seen: dict[str, int] = {}
     for i, sensor in enumerate(case.sensors):
-        if sensor.wire == "contact2" and cat.contact_wire_count != 2:
+        if sensor.wire == "contact2" and cat.contact_wires != 2:
             errors.append(CaseError(f"sensors[{i}].wire", sensor.wire,
                                     "'contact' or 'messenger': the catenary has one contact wire "
-                                    "(contact2 needs catenary.contact_wire_count = 2)"))
+                                    "(contact2 needs twin contact wires or an overlap)"))
         if sensor.position > length:
             errors.append(CaseError(f"sensors[{i}].position", sensor.position,
                                     f"must be in [0, {length:g}] m (the line)"))
@@ -309,8 +324,8 @@ def check_case(case: Case) -> None:
     from pantocat.dynamics.pantograph import pantograph_dof_count
 
     n_panto = len(case.train.pantograph_distances)
-    n_contacts = n_panto * len(strip_offsets) * cat.contact_wire_count
-    n_droppers *= cat.contact_wire_count
+    n_contacts = n_panto * len(strip_offsets) * cat.contact_wires
+    n_droppers *= cat.contact_wires
     record_bytes = n_samples * (12 * n_droppers + 8 * n_supports
                                 + 24 * n_panto * pantograph_dof_count(panto) + 16 * n_contacts
                                 + 24 + 16 * len(case.sensors))

@@ -211,6 +211,31 @@ class StitchWire(FrozenModel):
                                         "(small: a stranded wire).", ge=0, le=1e4)
 
 
+class Overlap(FrozenModel):
+    """An overlap between two tension sections of the same catenary type.
+
+    The line's spans are shared by two sections: the first runs from the line's start to the
+    overlap's last support, the second from the overlap's first support to the line's end, so
+    over the ``spans`` overlap spans both sections hang side by side (each with its own
+    messenger, droppers, steady arms and supports). Each contact wire leaves the running height
+    towards its anchor at its section's end: the first section's rises linearly from 0 at the
+    overlap's second support to ``rise`` at its last (where it is anchored), the second
+    section's from ``rise`` at the first support (its anchor) to 0 at the last but one. The
+    pantograph passes from one wire to the other where they cross (mid-way through a
+    three-span overlap, at the middle support of a two-span one).
+    """
+
+    first_support: int = quantity(unit="-", description="Index of the overlap's first support "
+                                  "(0 = the line's start).", ge=1)
+    spans: int = quantity(3, unit="-", description="Number of spans in the overlap.", ge=2,
+                          le=4)
+    rise: float = quantity(0.3, unit="m", description="Height of each contact wire above the "
+                           "running height at its anchored end.", gt=0, le=1)
+    separation: float = quantity(0.2, unit="m", description="Lateral distance between the two "
+                                 "contact wires in the overlap (their centre line follows the "
+                                 "stagger).", gt=0, le=0.6)
+
+
 class Catenary(FrozenModel):
     """A simple catenary: one contact wire (or two, side by side) hung from one messenger wire
     by droppers."""
@@ -256,6 +281,9 @@ class Catenary(FrozenModel):
     stitch_wire: StitchWire | None = quantity(
         None, unit="-", description="Stitch (Y) wire at every support except the anchored line "
         "ends (default: none, a simple catenary).")
+    overlap: Overlap | None = quantity(
+        None, unit="-", description="An overlap with a second tension section (default: one "
+        "tension section, anchored at both line ends).")
     measured_geometry: MeasuredGeometry | None = quantity(
         None, unit="-", description="Measured contact-wire heights (and staggers) that replace "
         "the design heights as form-finding targets (default: the design geometry).")
@@ -267,6 +295,16 @@ class Catenary(FrozenModel):
             "dropper of each span."
         ),
     )
+
+    @property
+    def contact_wires(self) -> int:
+        """Number of contact wires the pantograph can touch: 2 with twin wires or an overlap."""
+        return 2 if self.contact_wire_count == 2 or self.overlap is not None else 1
+
+    @property
+    def contact_wire_separation(self) -> float:
+        """Lateral distance [m] between the two contact wires (twin wires or overlap)."""
+        return self.overlap.separation if self.overlap is not None else self.contact_wire_spacing
 
     @property
     def span_lengths(self) -> tuple[float, ...]:

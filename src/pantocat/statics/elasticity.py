@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pantocat.fem.assembly import CatenarySystem
-from pantocat.statics.equilibrium import StaticSolver, contact_load_vector
+from pantocat.statics.equilibrium import StaticSolver, contact_load_vector, loaded_wires
 
 
 @dataclass(frozen=True)
@@ -41,10 +41,10 @@ def elasticity(system: CatenarySystem, positions: NDArray[np.float64],
     """Static uplift per unit force at ``positions`` [m] under an upward force ``force`` [N]."""
     solver = StaticSolver(system)
     uplift = np.empty(len(positions))
-    wires = range(system.contact_wire_dof.shape[0])
     for i, x in enumerate(positions):
         state = solver.solve(float(x), force=force)
-        # twin contact wires share the force; their mean uplift
-        uplift[i] = np.mean([contact_load_vector(system, float(x), w) @ state.displacement
-                             for w in wires])
+        # twin contact wires share the force (their mean uplift); in an overlap it acts on the
+        # lowest wire
+        uplift[i] = np.mean([contact_load_vector(system, float(x), int(w)) @ state.displacement
+                             for w in loaded_wires(system, float(x))])
     return Elasticity(np.asarray(positions, dtype=float), uplift, float(force))

@@ -73,7 +73,7 @@ def contact_wire_element(system: CatenarySystem, x: float, wire: int = 0
     wire_dof = system.contact_wire_dof[wire]
     dofs = [int(wire_dof[e, 0]), int(wire_dof[e, 1]), int(wire_dof[e + 1, 0]),
             int(wire_dof[e + 1, 1])]
-    static = system.contact_wire_static[e:e + 2].ravel()
+    static = system.contact_wire_static[wire, e:e + 2].ravel()
     return dofs, shape, static
 
 
@@ -87,9 +87,10 @@ def contact_load_vector(system: CatenarySystem, x: float, wire: int = 0) -> NDAr
     return load
 
 
-def static_contact_wire_height(system: CatenarySystem, x: float) -> float:
-    """Form-found contact-wire height [m] at x (Hermite interpolation of nodal height and slope)."""
-    _, shape, static = contact_wire_element(system, x)
+def static_contact_wire_height(system: CatenarySystem, x: float, wire: int = 0) -> float:
+    """Form-found height [m] of contact wire ``wire`` at x (Hermite interpolation of nodal
+    height and slope)."""
+    _, shape, static = contact_wire_element(system, x, wire)
     return float(shape @ static)
 
 
@@ -123,6 +124,16 @@ class PantographContact:
     wires: NDArray[np.int64]
     weights: NDArray[np.float64]
     pantograph_of_contact: NDArray[np.int64]
+
+
+def loaded_wires(system: CatenarySystem, x: float) -> NDArray[np.int64]:
+    """The contact wires a point force at x [m] acts on: all of twin wires (shared equally),
+    the lowest one at x in an overlap."""
+    n_wires = system.contact_wire_dof.shape[0]
+    if system.shared_contact or n_wires == 1:
+        return np.arange(n_wires, dtype=np.int64)
+    heights = [static_contact_wire_height(system, x, w) for w in range(n_wires)]
+    return np.array([int(np.argmin(heights))], dtype=np.int64)
 
 
 class StaticSolver:
@@ -159,9 +170,9 @@ class StaticSolver:
     def solve(self, x: float, force: float) -> StaticState:
         """Equilibrium under a prescribed upward point force ``force`` [N] on the contact wire
         at x [m] (elasticity, the moving-load problem); twin contact wires share it equally."""
-        n_wires = self.system.contact_wire_dof.shape[0]
-        return self._solve(np.full(n_wires, float(x)), np.arange(n_wires),
-                           prescribed=float(force) / n_wires)
+        wires = loaded_wires(self.system, float(x))
+        return self._solve(np.full(wires.size, float(x)), wires,
+                           prescribed=float(force) / wires.size)
 
     def solve_pantographs(self, contact: PantographContact) -> StaticState:
         """Equilibrium of the catenary and the raised pantographs of ``contact``: the contact
@@ -184,8 +195,9 @@ class StaticSolver:
         g_point = (_take_rows(contact_columns, drop.messenger_dof)
                    - _take_rows(contact_columns, drop.contact_dof))
         n_p = 0 if contact is None else contact.stiffness.shape[0]
-        gap0 = np.array([system.reference_height - static_contact_wire_height(system, float(x))
-                         for x in positions])
+        gap0 = np.array([system.reference_height
+                         - static_contact_wire_height(system, float(x), int(w))
+                         for x, w in zip(positions, wires, strict=True)])
         slack = np.zeros(drop.node.size, dtype=bool)
         touching = np.ones(n_c, dtype=bool)
         ratio = drop.compression_ratio
