@@ -124,3 +124,11 @@ def test_the_catalog_overlap_case_transfers_the_pantograph() -> None:
     point = result["contact_point_force"].values
     assert point[position < 640.0, 0].min() > 0.0 and (point[position < 640.0, 1] == 0).all()
     assert (point[position > 740.0, 0] == 0).all() and point[position > 740.0, 1].max() > 100.0
+
+
+def test_sensors_must_sit_on_an_existing_wire() -> None:
+    with pytest.raises(CaseErrors) as info:
+        _case(sensors=[{"name": "a", "position": 400.0, "wire": "contact"},
+                       {"name": "b", "position": 100.0, "wire": "contact2"}])
+    fields = {e.field for e in info.value.errors}
+    assert {"sensors[0].position", "sensors[1].position"} <= fields

@@ -278,6 +278,7 @@ def full_catenary_triplets(
     mw = upper_dropper_dofs(catenary, mesh)
     supports = mesh.support_nodes
     ones = np.ones(supports.size)
+    arm_stiffness, arm_mass = catenary.steady_arm_properties()
     for wire in wires:
         cw = c * mesh.dropper_nodes + contact_wire_components(wire)[0]
         k = dropper_stiffness if taut is None else np.where(
@@ -289,8 +290,7 @@ def full_catenary_triplets(
         add(cw, cw, zero, half_dropper + dropper.clamp_mass_contact_wire)
         add(mw, mw, zero, half_dropper + dropper.clamp_mass_messenger_wire)
         support_w = c * supports + contact_wire_components(wire)[0]
-        add(support_w, support_w, catenary.steady_arm.stiffness * ones,
-            catenary.steady_arm.mass * ones)
+        add(support_w, support_w, arm_stiffness, arm_mass)
     add(c * supports + MW_W, c * supports + MW_W, catenary.messenger_support.stiffness * ones,
         0 * ones)
     return (np.concatenate(rows), np.concatenate(cols), np.concatenate(k_vals),

@@ -266,6 +266,9 @@ def check_case(case: Case) -> None:
             "statistics.section", list(stats.section),
             f"must be at least 10 samples long ({10 * sample_length:.3g} m at this speed and "
             "sampling)"))
+    if cat.steady_arm.arm_mass > 0.0 and cat.steady_arm.arm_length is None:
+        errors.append(CaseError("catenary.steady_arm.arm_mass", cat.steady_arm.arm_mass,
+                                "0 without catenary.steady_arm.arm_length (the arm's geometry)"))
     overlap = cat.overlap
     if overlap is not None:
         n_spans = len(cat.span_lengths)
@@ -307,6 +310,17 @@ def check_case(case: Case) -> None:
             "within ±1000 N (the law takes v in m/s)"))
     seen: dict[str, int] = {}
     for i, sensor in enumerate(case.sensors):
+        if cat.overlap is not None and sensor.position <= length:
+            supports = cat.support_positions
+            first_end = supports[cat.overlap.first_support + cat.overlap.spans]
+            second_start = supports[cat.overlap.first_support]
+            lo, hi = (second_start, length) if sensor.wire == "contact2" else (0.0, first_end)
+            if not lo <= sensor.position <= hi:
+                errors.append(CaseError(
+                    f"sensors[{i}].position", sensor.position,
+                    f"must be in [{lo:g}, {hi:g}] m, where the {sensor.wire} wire of "
+                    f"{'the second' if sensor.wire == 'contact2' else 'the first'} tension "
+                    "section exists ('contact' and 'messenger' are the first section's wires)"))
         if sensor.wire == "contact2" and cat.contact_wires != 2:
             errors.append(CaseError(f"sensors[{i}].wire", sensor.wire,
                                     "'contact' or 'messenger': the catenary has one contact wire "

@@ -111,13 +111,27 @@ class Droppers(FrozenModel):
 
 
 class SteadyArm(FrozenModel):
-    """Registration (steady) arm holding the contact wire at each support: a spring and a mass."""
+    """Registration (steady) arm holding the contact wire at each support: a spring and a mass
+    (seed 002 §2.3.1.2), optionally with the geometry of a hinged arm.
+
+    A hinged arm of length L pulled sideways by the wire (the pull-off force F of the zigzag:
+    tension times the change of the wire's lateral direction at the support) resists a vertical
+    lift like a pendulum, with stiffness F / L; a uniform arm of mass m_a hinged at its far end
+    puts m_a / 3 at the wire. With ``arm_length`` both are added to ``stiffness`` and ``mass``,
+    support by support.
+    """
 
     stiffness: float = quantity(
-        unit="N/m", description="Vertical stiffness at the contact wire.", ge=0, le=1e9
+        unit="N/m", description="Vertical stiffness at the contact wire (with arm_length: in "
+        "addition to the arm's pendulum stiffness).", ge=0, le=1e9
     )
-    mass: float = quantity(0.0, unit="kg", description="Mass lumped on the contact wire.", ge=0,
-                           le=100)
+    mass: float = quantity(0.0, unit="kg", description="Mass lumped on the contact wire (with "
+                           "arm_mass: in addition to the arm's share).", ge=0, le=100)
+    arm_length: float | None = quantity(
+        None, unit="m", description="Length of a hinged arm from its hinge to the wire (default: "
+        "no arm geometry).", gt=0.1, le=3)
+    arm_mass: float = quantity(0.0, unit="kg", description="Mass of the hinged arm (uniform "
+                               "bar; needs arm_length).", ge=0, le=20)
 
 
 class MessengerSupport(FrozenModel):
@@ -295,6 +309,22 @@ class Catenary(FrozenModel):
             "dropper of each span."
         ),
     )
+
+    def steady_arm_properties(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Vertical stiffness [N/m] and mass [kg] of the steady arm at every support (see
+        :class:`SteadyArm`; the pull-off force uses the stagger of :meth:`stagger_at`)."""
+        arm = self.steady_arm
+        supports = np.asarray(self.support_positions)
+        stiffness = np.full(supports.size, arm.stiffness)
+        mass = np.full(supports.size, arm.mass)
+        if arm.arm_length is None:
+            return stiffness, mass
+        step = 0.5  # m: the lateral direction just before and after each support
+        y = self.stagger_at(supports)
+        before = (y - self.stagger_at(supports - step)) / step
+        after = (self.stagger_at(supports + step) - y) / step
+        pull_off = self.contact_wire.tension * np.abs(after - before)
+        return stiffness + pull_off / arm.arm_length, mass + arm.arm_mass / 3.0
 
     @property
     def contact_wires(self) -> int:

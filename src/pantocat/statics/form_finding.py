@@ -320,7 +320,7 @@ def static_shape(catenary: Catenary, mesh: LineMesh,
         np.subtract.at(load, upper_dropper_dofs(catenary, mesh),
                        droppers.clamp_mass_messenger_wire * GRAVITY + half_weight)
         support_w = c * mesh.support_nodes + w_comp
-        load[support_w] += (catenary.steady_arm.stiffness * design_cw
+        load[support_w] += (catenary.steady_arm_properties()[0] * design_cw
                             + configuration.steady_arm_force)
         fixed += [support_w[0], support_w[-1]]
         fixed_values += [design_cw[0], design_cw[-1]]
