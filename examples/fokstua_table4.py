@@ -91,7 +91,7 @@ stitch-wire data, dropper positions, system height, stagger and pan-head geometr
 {table}
 
 What agrees: the means (they are the static force 55 N plus 0.0068 v², less what the frame's
-damper takes); the standard deviation of the contact force, within 5 % of seed 001's in all
+damper takes); the standard deviation of the contact force, 5-11 % below seed 001's in all
 four analyses; and every trend seed 001 reports: filtering lowers σ and the maximum and raises
 the minimum, more at 130 km/h; the connector force is the smoothest estimate; the connector
 force with the inertia correction reproduces the interface force (exactly with Newmark's scheme,
@@ -99,9 +99,10 @@ within 0.1 % here with HHT's shifted forces); in Table 4 its σ is 0.8-1.8 % lar
 interface force's, for a reason seed 001 does not state.
 
 What differs: the raw maxima at 130 km/h (112-118 N against 149-155 N) and the extremes of the
-connector force. Extremes hang on details the model assumes (dropper positions, stitch-wire
-length and tension, steady arms). Read these rows as a plausibility check of the estimates, not
-as a validation of the line model.
+connector force. Spreads and extremes hang on details the model assumes (dropper positions,
+stitch-wire length and tension, steady arms); σ is sensitive to the stitch wires in particular.
+Read these rows as a plausibility check of the estimates, not as a validation of the line
+model.
 """
 
 

@@ -103,8 +103,9 @@ def test_fokstua_example_reproduces_the_trends_of_seed_001_table_4(
         # 001's sigma is 0.8-1.8 % larger than its interface force's)
         inertia = ours["connector_inertia"]
         assert inertia["std_N"] == pytest.approx(raw["std_N"], rel=1e-3)
-        # sigma of the contact force within 10 % of seed 001's (measured: 2.7-4.5 % below)
-        assert raw["std_N"] == pytest.approx(ref["interface"][1], rel=0.1)
+        # sigma of the contact force within 15 % of seed 001's (measured: 5.3-10.7 % below,
+        # with the catalog's assumed stitch wires)
+        assert raw["std_N"] == pytest.approx(ref["interface"][1], rel=0.15)
     for pantograph in ("wbl85", "wbl88"):
         slow, fast = by_key[(pantograph, 80.0)], by_key[(pantograph, 130.0)]
         # the spread grows with speed, and so does the effect of the filter

@@ -162,8 +162,23 @@ def test_results_hold_per_strip_and_per_pantograph_statistics() -> None:
     ({"pantograph.head.modes": [{"frequency": 50.0, "shape_position": [0.0, -1.0],
                                  "shape_value": [1.0, 1.0]}]}, "pantograph.head.modes"),
     ({"catenary.stagger": 0.8}, "catenary.stagger"),
+    ({"catenary.stagger": 0.3, "pantograph.head.modes": [
+        {"frequency": 50.0, "shape_position": [-0.3, 0.3], "shape_value": [1.0, 1.0]}]},
+     "pantograph.head.modes[0].shape_position"),
 ])
 def test_bad_train_and_head_fields_name_the_field(changes: dict[str, Any], field: str) -> None:
     with pytest.raises(CaseErrors) as info:
         _case(**changes)
     assert any(e.field.startswith(field) for e in info.value.errors), info.value
+
+
+def test_highest_frequency_counts_every_contact_spring() -> None:
+    """Two wires, or a wire off-centre (roll), stiffen the head's contact: the time-step rule
+    must see the highest frequency of every layout the run meets."""
+    from pantocat.model.case import pantograph_max_frequency
+
+    panto = _wbl("wbl85")
+    centre = pantograph_max_frequency(panto, 5.0e4)
+    twin = pantograph_max_frequency(panto, 5.0e4, [[-0.02, 0.02]])
+    staggered = pantograph_max_frequency(panto, 5.0e4, [[0.0], [0.6]])
+    assert twin > 1.3 * centre and staggered > 1.3 * centre

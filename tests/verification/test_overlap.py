@@ -85,8 +85,9 @@ def test_the_pantograph_passes_from_one_wire_to_the_other() -> None:
     shared = (point[:, 0] > 0.0) & (point[:, 1] > 0.0)
     # both wires touch only around the crossing
     assert shared.any() and np.abs(position[shared] - CROSSING).max() < 40.0
-    # no contact loss through the overlap
+    # no contact loss through the overlap (the idle wire's points do not count as a loss)
     assert (result["contact_force"].values > 0.0).all()
+    assert result.attrs["counter_contact_loss_steps"] == 0
 
 
 def test_kernel_matches_numpy_twin_through_the_overlap() -> None:
@@ -102,6 +103,8 @@ def test_kernel_matches_numpy_twin_through_the_overlap() -> None:
 
 @pytest.mark.parametrize(("changes", "field"), [
     ({"catenary.overlap.first_support": 6}, "catenary.overlap.first_support"),
+    ({"catenary.overlap.first_support": 7,
+      "sensors": [{"name": "a", "position": 100.0}]}, "catenary.overlap.first_support"),
     ({"catenary.contact_wire_count": 2}, "catenary.contact_wire_count"),
 ])
 def test_bad_overlaps_name_the_field(changes: dict[str, Any], field: str) -> None:

@@ -100,3 +100,11 @@ def test_stitch_wire_longer_than_a_span_is_refused() -> None:
     with pytest.raises(CaseErrors) as info:
         _case({**STITCH, "length": 60.0})
     assert any(e.field == "catenary.stitch_wire.length" for e in info.value.errors)
+
+
+def test_a_stitch_end_next_to_a_dropper_is_refused() -> None:
+    # a 10.2 m stitch wire ends 0.1 m from the droppers at 5.0 and 55.0 m of each span
+    with pytest.raises(CaseErrors) as info:
+        _case({**STITCH, "length": 10.2})
+    assert any(e.field == "run.element_length" and "stitch" in e.allowed
+               for e in info.value.errors)

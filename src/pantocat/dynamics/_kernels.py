@@ -199,8 +199,9 @@ class ContactLine(NamedTuple):
     node_x: NDArray[np.float64]  # (n_nodes,) [m]
     cw_dof: NDArray[np.int64]  # (n_wires, n_nodes, 2) free DOF of (w, theta), -1 if fixed
     cw_static: NDArray[np.float64]  # (n_wires, n_nodes, 2) static height [m] and slope
-    # [reference height, speed, x0, contact stiffness, moving force, column tolerance,
-    #  1 if a prescribed force moves along the wire instead of the pantograph else 0]
+    # [reference height, speed, x0, contact stiffness, moving force per contact point,
+    #  column tolerance, 1 if a prescribed force moves along the wire instead of the pantograph
+    #  else 0]
     params: NDArray[np.float64]
 
 
@@ -215,6 +216,7 @@ class ContactPoints(NamedTuple):
 
     offset: NDArray[np.float64]  # (P,) [m]
     wire: NDArray[np.int64]  # (P,) the contact wire the point touches
+    pantograph: NDArray[np.int64]  # (P,) the pantograph the point belongs to
     dofs: NDArray[np.int64]  # (P, n_w)
     weights: NDArray[np.float64]  # (n_steps + 1 or 1, P, n_w)
 
@@ -1177,10 +1179,16 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
             counters[C_MAX_ITER] = iterations
         if not converged:
             counters[C_NONCONV] += 1
-        lost = False
         for c in range(n_c):
             fcs[c] = sb[c] if touching[c] == 1 else 0.0
-            if fcs[c] == 0.0:
+        # a contact loss: some pantograph touches at none of its points
+        lost = False
+        for pn in range(points.pantograph.max() + 1):
+            pressed = False
+            for c in range(n_c):
+                if points.pantograph[c] == pn and fcs[c] > 0.0:
+                    pressed = True
+            if not pressed:
                 lost = True
         if lost:
             counters[C_LOSS] += 1

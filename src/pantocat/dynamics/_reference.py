@@ -104,8 +104,8 @@ def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.f
             a = np.eye(m)
             b = np.zeros(m)
             for c in range(n_c):
-                if moving is not None:
-                    b[c] = moving
+                if moving is not None:  # shared by the points (twin wires), as in the kernel
+                    b[c] = moving / n_c
                 elif touching[c]:
                     a[c, :n_c] = kc * b1 * coupling[c]
                     a[c, c] += 1.0

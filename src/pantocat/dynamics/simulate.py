@@ -218,7 +218,8 @@ def contact_points(case: Case, n_steps: int
         table_dofs.append(dofs + p * n_dof)
         weights.append(table)
     points = kernels.ContactPoints(
-        offset=offset, wire=wire, dofs=np.ascontiguousarray(np.stack(table_dofs)),
+        offset=offset, wire=wire, pantograph=np.array([p for p, _ in pairs], dtype=np.int64),
+        dofs=np.ascontiguousarray(np.stack(table_dofs)),
         weights=np.ascontiguousarray(np.stack(weights, axis=1)))
     return (points, np.array([p for p, _ in pairs], dtype=np.int64),
             np.array([s for _, s in pairs], dtype=np.int64))
@@ -307,6 +308,7 @@ def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem 
     else:  # one point per contact wire, no pantograph
         points = kernels.ContactPoints(offset=np.zeros(n_wires),
                                        wire=np.arange(n_wires, dtype=np.int64),
+                                       pantograph=np.zeros(n_wires, dtype=np.int64),
                                        dofs=np.full((n_wires, 1), -1, np.int64),
                                        weights=np.zeros((1, n_wires, 1)))
         point_pantograph = np.zeros(n_wires, dtype=np.int64)
@@ -452,7 +454,8 @@ def to_dataset(prepared: PreparedRun, rec: kernels.Recorder, wall_s: float) -> x
             "contact_point_force": (("time", "contact"), rec.contact_force, {
                 "units": "N", "long_name": "contact force at each contact point (raw)"}),
             "contact_height": (("time", "contact"), rec.contact_height, {
-                "units": "m", "long_name": "contact-wire height at each contact point"}),
+                "units": "m", "long_name": "contact-wire height at each contact point (100 m "
+                "where the point's wire does not exist, beyond an overlap's anchor)"}),
             "pantograph_displacement": (("time", "mass"), rec.pantograph_displacement, {
                 "units": "m", "long_name": "pantograph DOF position above nominal wire height "
                 "(rad for a roll)"}),

@@ -171,8 +171,9 @@ class CatenarySystem:
     Attributes
     ----------
     dof_of
-        Free-DOF number of (node, component), -1 where fixed; shape (n_nodes, 4), or
-        (n_nodes, 6) with twin contact wires.
+        Free-DOF number of (node, component), -1 where fixed or absent; shape (n_nodes, c) with
+        c = 4, +2 with twin contact wires, +2 with stitch wires (:func:`component_count`), or
+        8 for an overlap (:mod:`pantocat.fem.overlap`).
     mass, stiffness
         M [kg] and K [N/m] in lower band storage over the free DOFs.
     damping_alpha, damping_beta

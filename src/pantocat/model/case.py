@@ -147,7 +147,7 @@ class Case(FrozenModel):
     statistics: StatisticsSettings = quantity(unit="-", description="Post-processing settings.")
     sensors: tuple[Sensor, ...] = quantity(
         (), unit="-", description="Virtual sensors: displacement and acceleration recorded at "
-        "fixed positions on either wire (default: none).")
+        "fixed positions on the contact, messenger or second contact wire (default: none).")
 
 
 def replace(case: Case, **changes: Any) -> Case:
@@ -270,13 +270,16 @@ def check_case(case: Case) -> None:
         errors.append(CaseError("catenary.steady_arm.arm_mass", cat.steady_arm.arm_mass,
                                 "0 without catenary.steady_arm.arm_length (the arm's geometry)"))
     overlap = cat.overlap
+    overlap_fits = True
     if overlap is not None:
         n_spans = len(cat.span_lengths)
-        last = n_spans - 1 - overlap.spans
-        if overlap.first_support > last:
+        last_support = n_spans - 1 - overlap.spans
+        overlap_fits = overlap.first_support <= last_support
+        if not overlap_fits:
             errors.append(CaseError(
                 "catenary.overlap.first_support", overlap.first_support,
-                f"must be in [1, {last}]: each tension section keeps at least one span of its "
+                f"must be in [1, {last_support}]: each tension section keeps at least one span "
+                "of its "
                 f"own ({n_spans} spans, {overlap.spans} in the overlap)"))
         for name, used in (("contact_wire_count", cat.contact_wire_count == 2),
                            ("stitch_wire", cat.stitch_wire is not None),
@@ -284,6 +287,17 @@ def check_case(case: Case) -> None:
             if used:
                 errors.append(CaseError(f"catenary.{name}", "given",
                                         "not available together with an overlap (yet)"))
+    head = panto.head
+    if head is not None and head.modes:
+        reach = max(head.suspension_half_width,
+                    *(abs(y) for layout in _lateral_layouts(cat) for y in layout))
+        for k, mode in enumerate(head.modes):
+            if mode.shape_position[0] > -reach or mode.shape_position[-1] < reach:
+                errors.append(CaseError(
+                    f"pantograph.head.modes[{k}].shape_position",
+                    [mode.shape_position[0], mode.shape_position[-1]],
+                    f"must cover [-{reach:g}, {reach:g}] m: both suspension points and every "
+                    "lateral contact position (largest stagger and wire separation)"))
     stitch = cat.stitch_wire
     if stitch is not None and stitch.length >= min(cat.span_lengths):
         errors.append(CaseError(
@@ -310,7 +324,7 @@ def check_case(case: Case) -> None:
             "within ±1000 N (the law takes v in m/s)"))
     seen: dict[str, int] = {}
     for i, sensor in enumerate(case.sensors):
-        if cat.overlap is not None and sensor.position <= length:
+        if cat.overlap is not None and overlap_fits and sensor.position <= length:
             supports = cat.support_positions
             first_end = supports[cat.overlap.first_support + cat.overlap.spans]
             second_start = supports[cat.overlap.first_support]
@@ -343,13 +357,15 @@ def check_case(case: Case) -> None:
     record_bytes = n_samples * (12 * n_droppers + 8 * n_supports
                                 + 24 * n_panto * pantograph_dof_count(panto) + 16 * n_contacts
                                 + 24 + 16 * len(case.sensors))
+    if head is not None:  # per-step contact weights when the stagger moves the points
+        record_bytes += (run.n_steps + 1) * n_contacts * (2 + len(head.modes)) * 8
     if record_bytes > MAX_RECORD_BYTES:
         errors.append(CaseError(
             "run.output_interval", run.output_interval,
             f"the recorded signals would need {record_bytes / 1e9:.1f} GB (limit "
             f"{MAX_RECORD_BYTES / 1e9:g} GB): record less often or shorten the run"))
     # The pantograph's fastest mode, with the contact spring on the head, needs >= 10 steps.
-    f_max = pantograph_max_frequency(panto, run.contact_stiffness)
+    f_max = pantograph_max_frequency(panto, run.contact_stiffness, _lateral_layouts(cat))
     if run.time_step > 1.0 / (10.0 * f_max):
         errors.append(CaseError(
             "run.time_step", run.time_step,
@@ -358,23 +374,53 @@ def check_case(case: Case) -> None:
     shortest_gap = min(
         min(np.diff((0.0, *s.dropper_positions, s.length))) for s in cat.spans
     )
+    what = "droppers and supports"
+    if stitch is not None and stitch.length < min(cat.span_lengths):
+        # the stitch wires' ends are nodes too: their distance to the nearest dropper
+        half = stitch.length / 2
+        for s in cat.spans:
+            for end in (half, s.length - half):
+                gaps = [abs(end - d) for d in s.dropper_positions if abs(end - d) > 1e-9]
+                if gaps and min(gaps) < shortest_gap:
+                    shortest_gap = min(gaps)
+                    what = "droppers, supports and stitch-wire ends"
     if run.element_length > shortest_gap:
         errors.append(CaseError(
             "run.element_length", run.element_length,
-            f"must be <= the shortest distance between droppers and supports ({shortest_gap:g} m)"))
+            f"must be <= the shortest distance between {what} ({shortest_gap:g} m)"))
     if errors:
         raise CaseErrors(errors)
 
 
-def pantograph_max_frequency(pantograph: Pantograph, contact_stiffness: float) -> float:
-    """Highest natural frequency [Hz] of the pantograph with the contact spring on its head."""
+def _lateral_layouts(catenary: Catenary) -> list[list[float]]:
+    """Lateral positions [m] of the contact points on each strip in the extreme layouts: the
+    wires centred, and at the largest stagger either side (two wires: ± half their
+    separation)."""
+    stagger = catenary.stagger
+    geometry = catenary.measured_geometry
+    if geometry is not None and geometry.stagger is not None:
+        stagger = max(abs(y) for y in geometry.stagger)
+    shifts = ([0.0] if catenary.contact_wires == 1
+              else [-catenary.contact_wire_separation / 2, catenary.contact_wire_separation / 2])
+    return [[centre + shift for shift in shifts] for centre in (0.0, stagger, -stagger)]
+
+
+def pantograph_max_frequency(pantograph: Pantograph, contact_stiffness: float,
+                             layouts: list[list[float]] | None = None) -> float:
+    """Highest natural frequency [Hz] of the pantograph with a contact spring at every contact
+    point of every strip, over the lateral ``layouts`` (lists of the points' lateral positions
+    [m]; default: one point at the centre)."""
     from pantocat.dynamics.pantograph import contact_weights, pantograph_matrices
 
-    mass, _, stiffness = pantograph_matrices(pantograph)
-    stiffness = stiffness.copy()
+    mass, _, base = pantograph_matrices(pantograph)
     strips = pantograph.head.strips if pantograph.head is not None else 1
-    for strip in range(strips):  # a contact spring at the centre of every strip
-        dofs, weights = contact_weights(pantograph, strip, 0.0)
-        stiffness[np.ix_(dofs, dofs)] += contact_stiffness * np.outer(weights, weights)
-    eig = np.linalg.eigvals(np.linalg.solve(mass, stiffness)).real
-    return float(np.sqrt(max(eig.max(), 0.0)) / (2 * np.pi))
+    highest = 0.0
+    for layout in layouts or [[0.0]]:
+        stiffness = base.copy()
+        for strip in range(strips):
+            for lateral in layout:
+                dofs, weights = contact_weights(pantograph, strip, lateral)
+                stiffness[np.ix_(dofs, dofs)] += contact_stiffness * np.outer(weights, weights)
+        eig = np.linalg.eigvals(np.linalg.solve(mass, stiffness)).real
+        highest = max(highest, float(np.sqrt(max(eig.max(), 0.0)) / (2 * np.pi)))
+    return highest

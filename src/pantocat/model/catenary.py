@@ -155,8 +155,8 @@ class MeasuredGeometry(FrozenModel):
     The heights, interpolated linearly at every support and dropper, replace the design heights
     (``contact_wire_height`` and the pre-sag parabola) as the targets of form finding, which
     finds the dropper lengths that reach them (the inverse static computation). The stagger
-    (lateral position of the wire) is kept with the geometry for the lateral contact position on
-    the pan head; the vertical-plane model does not use it otherwise. In a case file either give
+    (lateral position of the wire) replaces the design zigzag: it sets the lateral contact
+    position on the pan head's strips and the pull-off force of hinged steady arms. In a case file either give
     the arrays, or ``file`` (a CSV of kilometric point [km], height [m], stagger [m]) with
     ``origin_km`` and ``direction``, which the case-file reader turns into the arrays.
     """

@@ -2,13 +2,15 @@
 
 The contact force is low-pass filtered over the whole run (:func:`pantocat.signals.filters.lowpass`;
 the section must lie away from the ends of the record, where the filter starts up, and after the
-run-in of the dynamics), then the samples whose contact point lies in the evaluated section give:
+run-in of the dynamics), then the samples where the pantograph (its centre) lies in the
+evaluated section give:
 
 - mean ``Fm``, standard deviation ``sigma`` (population, ddof = 0);
 - statistical maximum and minimum ``Fm +- 3 sigma``;
 - actual maximum and minimum of the filtered force;
 - maximum uplift of the contact wire at the steady arms inside the section over the whole run
-  (unfiltered; NaN, written as null, when no support lies in the section);
+  (unfiltered; NaN, written as null, when no support lies in the section; with several
+  pantographs the same value for each, as every pantograph's passage is in the run);
 - percentage of contact loss: share of the section's raw (unfiltered) samples with zero force.
 
 Quality criteria (marked unconfirmed in the reference notes, seed 000 §4.1 and §5):

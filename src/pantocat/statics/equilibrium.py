@@ -39,7 +39,8 @@ class StaticState:
     displacement
         Catenary displacement from the form-found configuration [m, rad], free DOFs.
     pantograph_displacement
-        Pantograph mass positions above the nominal contact-wire height [m] (empty without one).
+        Pantograph DOFs [m; rad for a strip's roll; modal coordinates] from the nominal
+        contact-wire height (empty without a pantograph).
     contact_force
         Force at each load point [N] (the penalty contact forces with pantographs; 0 where a
         point does not touch), shape (n_points,).
