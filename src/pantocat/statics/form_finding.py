@@ -277,9 +277,9 @@ def _check_geometry(
         raise CaseErrors(errors)
 
 
-def static_shape(catenary: Catenary, mesh: LineMesh,
-                 configuration: StaticConfiguration) -> tuple[NDArray[np.float64],
-                                                              NDArray[np.float64]]:
+def static_shape(catenary: Catenary, mesh: LineMesh, configuration: StaticConfiguration,
+                 support_offset: NDArray[np.float64] | None = None,
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Forward static solve from the dropper lengths: heights [m] of both wires at every node.
 
     An independent check of :func:`form_find`: the assembled catenary (wires, dropper springs of
@@ -287,6 +287,11 @@ def static_shape(catenary: Catenary, mesh: LineMesh,
     form-found loads at their design heights) is solved for its equilibrium under gravity, in
     absolute heights, with tension-only droppers. It must reproduce the target contact-wire
     heights (seed 000 §3.1 asks for 0.1 mm).
+
+    ``support_offset`` [m] (one per support) raises each mast: its steady arm and messenger
+    support hold the wires that much higher (the mast-height deviations of seed 002 §2.3.1.3).
+    With changed dropper lengths in ``configuration`` this is the line as built with
+    installation errors.
     """
     n = mesh.n_nodes
     droppers = catenary.droppers
@@ -305,6 +310,8 @@ def static_shape(catenary: Catenary, mesh: LineMesh,
         upper_present[:, comps] = component_present(catenary, mesh)[:, comps]
     load[np.flatnonzero(upper_present.ravel())] = up_load  # messenger and stitch wires' weight
     design_cw = support_heights(catenary, mesh)
+    if support_offset is not None:
+        design_cw = design_cw + np.asarray(support_offset, dtype=float)
     design_mw = design_cw + catenary.system_height
     half_weight = 0.5 * droppers.mass_per_length * configuration.dropper_length * GRAVITY
     mw = np.tile(upper_dropper_dofs(catenary, mesh), n_wires)
