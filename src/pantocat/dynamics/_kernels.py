@@ -244,7 +244,9 @@ class PantographOps(NamedTuple):
     damping: NDArray[np.float64]
     stiffness: NDArray[np.float64]
     s_inv: NDArray[np.float64]
-    force: NDArray[np.float64]  # constant external force [N]
+    # external force [N] on each DOF: one row (constant), or one per time step (a random
+    # aerodynamic force, seed 000 §3.3)
+    force: NDArray[np.float64]  # (1 or n_steps + 1, n_p)
 
 
 class State(NamedTuple):
@@ -969,8 +971,11 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
         cholesky_solve_inplace(op, rhs)
 
         # ---- pantograph predictor --------------------------------------------------------------
+        # external force (1 + alpha) F[n+1] - alpha F[n] (the same force when it is constant)
+        force_now = k if panto.force.shape[0] > 1 else 0
+        force_prev = k - 1 if panto.force.shape[0] > 1 else 0
         for i in range(n_p):
-            acc = panto.force[i]
+            acc = beta1 * panto.force[force_now, i] - alpha * panto.force[force_prev, i]
             for j in range(n_p):
                 dterm = a1 * state.up[j] + a4 * state.vp[j] + a5 * state.ap[j]
                 acc += panto.mass[i, j] * (a0 * state.up[j] + a2 * state.vp[j] + a3 * state.ap[j])

@@ -50,7 +50,7 @@ def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.f
     w_drop = cho_solve(factor, g)
     ratio = drop.compression_ratio
     panto = prepared.pantograph
-    mp, cp, kp, fp = panto.mass, panto.damping, panto.stiffness, panto.force
+    mp, cp, kp = panto.mass, panto.damping, panto.stiffness
     sp_inv = np.linalg.inv(a0 * mp + (1 + alpha) * (a1 * cp + kp))
     run = prepared.case.run
     kc, ref = run.contact_stiffness, system.reference_height
@@ -83,7 +83,9 @@ def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.f
                + alpha * (band_matvec(c_band, v) + band_matvec(k_band, u)) - alpha * f_prev)
         u_free = cho_solve(factor, rhs)
         rhs_p = (mp @ (a0 * up + a2 * vp + a3 * ap) + (1 + alpha) * cp @ (a1 * up + a4 * vp + a5 * ap)
-                 + alpha * (cp @ vp + kp @ up) + fp + alpha * w_prev.T @ fc)
+                 + alpha * (cp @ vp + kp @ up) + alpha * w_prev.T @ fc
+                 + (1 + alpha) * panto.force[min(k, panto.force.shape[0] - 1)]
+                 - alpha * panto.force[min(k - 1, panto.force.shape[0] - 1)])
         up_free = sp_inv @ rhs_p
         loads = loads_at(x_ref)
         w_now = _weight_matrix(prepared, k)

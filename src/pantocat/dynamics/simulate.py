@@ -23,6 +23,7 @@ from pantocat.dynamics import _kernels as kernels
 from pantocat.dynamics.integrators import IntegratorCoefficients
 from pantocat.dynamics.pantograph import (
     contact_weight_table,
+    head_dof_count,
     pantograph_dof_count,
     pantograph_dof_names,
     pantograph_external_force,
@@ -240,7 +241,7 @@ def train_matrices(case: Case) -> tuple[NDArray[np.float64], NDArray[np.float64]
 
 def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem | None = None,
             contact_wire_offset: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
-            ) -> PreparedRun:
+            aerodynamic_force: NDArray[np.float64] | None = None) -> PreparedRun:
     """Build the time-loop operators and the initial static equilibrium of ``case``.
 
     Parameters
@@ -257,6 +258,12 @@ def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem 
         (a geometric irregularity of the wire, or the wear offset dz of seed 000 eq 3.2). It
         changes the contact gap and the initial equilibrium, not the matrices: the linear model
         about the form-found configuration is kept (offsets of millimetres to centimetres).
+    aerodynamic_force
+        An extra vertical force [N] on each pantograph's aerodynamic mass at every time step,
+        shape (n_steps + 1,) or (n_steps + 1, n_pantographs): the random aerodynamic force of
+        seed 000 §3.3 (e.g. from :func:`pantocat.variability.random_signals.synthesize`) around
+        the mean of the pantograph's aerodynamic law. The static equilibrium uses its value at
+        t = 0.
     """
     if shared is None:
         shared = prepare_shared(case)
@@ -291,10 +298,15 @@ def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem 
         ]),
     )
     mass_p, damping_p, stiffness_p, force_p = train_matrices(case)
+    force_rows = force_p[None, :]
+    if aerodynamic_force is not None:
+        force_rows = _with_aerodynamic_force(case, force_p, aerodynamic_force)
+        force_p = force_rows[0]
     s_p = coefficients.a0 * mass_p + (1 + coefficients.alpha) * (
         coefficients.a1 * damping_p + stiffness_p)
     s_p_inv = np.asarray(np.linalg.inv(s_p), dtype=np.float64)
-    pantograph = kernels.PantographOps(mass_p, damping_p, stiffness_p, s_p_inv, force_p)
+    pantograph = kernels.PantographOps(mass_p, damping_p, stiffness_p, s_p_inv,
+                                       np.ascontiguousarray(force_rows))
 
     if moving_force is None:
         points, point_pantograph, point_strip = contact_points(case, run.n_steps)
@@ -319,6 +331,27 @@ def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem 
     return PreparedRun(case, system, shared.configuration, initial, coefficients,
                        shared.operator, line, points, point_pantograph, point_strip,
                        shared.droppers, pantograph, run.n_steps, moving_force)
+
+
+def _with_aerodynamic_force(case: Case, force: NDArray[np.float64],
+                            extra: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The external force of every DOF at every step: ``force`` plus ``extra`` on each
+    pantograph's aerodynamic mass (see :func:`prepare`)."""
+    n_panto = len(case.train.pantograph_distances)
+    extra = np.asarray(extra, dtype=float)
+    if extra.ndim == 1:
+        extra = np.repeat(extra[:, None], n_panto, axis=1)
+    rows = case.run.n_steps + 1
+    if extra.shape != (rows, n_panto) or not np.isfinite(extra).all():
+        raise ValueError(f"aerodynamic_force must be finite with shape ({rows},) or "
+                         f"({rows}, {n_panto}) (one value per time step and pantograph), got "
+                         f"{extra.shape}")
+    n_dof = pantograph_dof_count(case.pantograph)
+    mass = head_dof_count(case.pantograph) + case.pantograph.aerodynamic.mass_index
+    table = np.repeat(force[None, :], rows, axis=0)
+    for p in range(n_panto):
+        table[:, p * n_dof + mass] += extra[:, p]
+    return table
 
 
 def _initial_state(prepared: PreparedRun) -> kernels.State:
