@@ -92,15 +92,20 @@ class SharedSystem:
     static_solver: StaticSolver
 
 
-def build_system(case: Case) -> tuple[CatenarySystem, StaticConfiguration]:
-    """Mesh, form-find and assemble the catenary of ``case``."""
+def build_system(case: Case, contact_wire_section: NDArray[np.float64] | None = None
+                 ) -> tuple[CatenarySystem, StaticConfiguration]:
+    """Mesh, form-find and assemble the catenary of ``case`` (with a worn contact wire's
+    remaining section per element, see :func:`pantocat.fem.assembly.assemble_catenary`)."""
     if case.catenary.overlap is not None:
+        if contact_wire_section is not None:
+            raise ValueError("a worn contact-wire section is not available with an overlap")
         from pantocat.fem.overlap import build_overlap_system
 
         return build_overlap_system(case.catenary, case.run.element_length)
     mesh = build_mesh(case.catenary, case.run.element_length)
     configuration = form_find(case.catenary, mesh)
-    return assemble_catenary(case.catenary, mesh, configuration), configuration
+    return (assemble_catenary(case.catenary, mesh, configuration, contact_wire_section),
+            configuration)
 
 
 SHARED_FIELDS = ("catenary", "run.element_length", "run.time_step", "run.integrator",
@@ -109,13 +114,21 @@ SHARED_FIELDS = ("catenary", "run.element_length", "run.time_step", "run.integra
 coefficients, so a parameter of the integrator not in use changes nothing)."""
 
 
-def shared_key(case: Case) -> str:
-    """The fields that fix the catenary matrices and the time-step operator, as canonical JSON.
+def shared_key(case: Case, contact_wire_section: NDArray[np.float64] | None = None) -> str:
+    """The fields that fix the catenary matrices and the time-step operator, as canonical JSON
+    (with a worn contact wire, a digest of its section per element).
 
     Two cases with equal keys can share one :class:`SharedSystem`.
     """
     co = IntegratorCoefficients.from_run(case.run)
+    worn = None
+    if contact_wire_section is not None:
+        import hashlib
+
+        worn = hashlib.sha256(np.ascontiguousarray(contact_wire_section,
+                                                   dtype=np.float64).tobytes()).hexdigest()
     return json.dumps({
+        "contact_wire_section": worn,
         "catenary": case.catenary.model_dump(mode="json"),
         "element_length": case.run.element_length,
         # the integrator through its effective coefficients: parameters of the integrator not
@@ -124,13 +137,15 @@ def shared_key(case: Case) -> str:
     }, sort_keys=True)
 
 
-def prepare_shared(case: Case) -> SharedSystem:
+def prepare_shared(case: Case, contact_wire_section: NDArray[np.float64] | None = None
+                   ) -> SharedSystem:
     """Build the matrices and operators of ``case`` that runs with the same :func:`shared_key`
     reuse: the expensive part of :func:`prepare` (mesh, form finding, assembly, factorizations,
-    dropper influence columns)."""
+    dropper influence columns). ``contact_wire_section``: a worn contact wire's remaining
+    section per element (:func:`pantocat.fem.assembly.assemble_catenary`)."""
     check_case(case)
     run = case.run
-    system, configuration = build_system(case)
+    system, configuration = build_system(case, contact_wire_section)
     coefficients = IntegratorCoefficients.from_run(run)
     p, q = coefficients.effective_scalars(system.damping_alpha, system.damping_beta)
     s_lower = p * system.mass + q * system.stiffness
@@ -153,8 +168,8 @@ def prepare_shared(case: Case) -> SharedSystem:
     solver = StaticSolver(system)
     if drop.compression_ratio < 1.0:
         _ = solver.dropper_columns  # computed once here, shared by every run of this system
-    return SharedSystem(shared_key(case), system, configuration, coefficients, operator, droppers,
-                        solver)
+    return SharedSystem(shared_key(case, contact_wire_section), system, configuration,
+                        coefficients, operator, droppers, solver)
 
 
 def contact_wire_offset_at_nodes(node_x: NDArray[np.float64], position: NDArray[np.float64],
@@ -269,7 +284,8 @@ def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem 
         shared = prepare_shared(case)
     else:
         check_case(case)
-        if shared_key(case) != shared.key:
+        if json.loads(shared_key(case)) | {"contact_wire_section": None} != json.loads(
+                shared.key) | {"contact_wire_section": None}:
             raise ValueError("the case does not match the shared system: its catenary, element "
                              "length, time step or integrator differ")
     run = case.run
@@ -522,6 +538,7 @@ def to_dataset(prepared: PreparedRun, rec: kernels.Recorder, wall_s: float) -> x
                 prepared.case.train.pantograph_distances, dtype=float), {
                 "units": "m", "long_name": "distance behind the leading pantograph"}),
             "support_position": ("support", mesh.support_x, {"units": "m"}),
+            "node_x": ("node", mesh.node_x, {"units": "m", "long_name": "mesh node position"}),
             "dropper_position": ("dropper", mesh.node_x[system.droppers.node], {"units": "m"}),
             "dropper_wire": ("dropper", system.droppers.wire, {
                 "long_name": "contact wire the dropper holds"}),

@@ -46,11 +46,15 @@ reach."""
 
 
 def wire_triplets(
-    node_x: NDArray[np.float64], wire: Wire, dof_w: NDArray[np.int64], dof_theta: NDArray[np.int64]
+    node_x: NDArray[np.float64], wire: Wire, dof_w: NDArray[np.int64], dof_theta: NDArray[np.int64],
+    section: NDArray[np.float64] | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
     """Triplets (rows, cols, K values, M values) of one wire's beam elements.
 
     ``dof_w[i]`` and ``dof_theta[i]`` are the global numbers of node i's displacement and slope.
+    ``section`` (one per element) is the remaining fraction a of the wire's cross-section (a
+    worn wire, seed 000 §3.2): the element's mass per length is a m and its bending stiffness
+    a² EI (the second moment of a shape scaled with its area); the tension is unchanged.
     """
     lengths = np.diff(node_x)
     n_el = lengths.size
@@ -61,8 +65,16 @@ def wire_triplets(
     unique, inverse = np.unique(np.round(lengths, 12), return_inverse=True)
     for index, length in enumerate(unique):
         mask = inverse == index
-        k_el[mask] = beam_tensioned.stiffness_matrix(length, wire.tension, wire.bending_stiffness)
-        m_el[mask] = beam_tensioned.mass_matrix(length, wire.mass_per_length)
+        if section is None:
+            k_el[mask] = beam_tensioned.stiffness_matrix(length, wire.tension,
+                                                         wire.bending_stiffness)
+            m_el[mask] = beam_tensioned.mass_matrix(length, wire.mass_per_length)
+            continue
+        a = np.asarray(section, dtype=float)[mask][:, None, None]
+        geometric = beam_tensioned.stiffness_matrix(length, wire.tension, 0.0)
+        bending = beam_tensioned.stiffness_matrix(length, 0.0, wire.bending_stiffness)
+        k_el[mask] = geometric + a**2 * bending
+        m_el[mask] = a * beam_tensioned.mass_matrix(length, wire.mass_per_length)
     rows = np.repeat(dofs, 4, axis=1).ravel()
     cols = np.tile(dofs, (1, 4)).ravel()
     return rows, cols, k_el.ravel(), m_el.ravel()
@@ -242,6 +254,7 @@ def catenary_dof_map(present: NDArray[np.bool_]) -> NDArray[np.int64]:
 def full_catenary_triplets(
     catenary: Catenary, mesh: LineMesh, dropper_stiffness: NDArray[np.float64],
     dropper_length: NDArray[np.float64], taut: NDArray[np.bool_] | None = None,
+    contact_wire_section: NDArray[np.float64] | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
     """Triplets of K and M over all c * n_nodes DOFs (fixed ones included), numbered
     c node + component, c = :func:`component_count`.
@@ -259,7 +272,7 @@ def full_catenary_triplets(
     for wire in wires:
         w_comp, theta_comp = contact_wire_components(wire)
         parts.append(wire_triplets(mesh.node_x, catenary.contact_wire, c * node + w_comp,
-                                   c * node + theta_comp))
+                                   c * node + theta_comp, contact_wire_section))
     rows = [p[0] for p in parts]
     cols = [p[1] for p in parts]
     k_vals = [p[2] for p in parts]
@@ -299,11 +312,23 @@ def full_catenary_triplets(
 
 
 def assemble_catenary(
-    catenary: Catenary, mesh: LineMesh, configuration: StaticConfiguration
+    catenary: Catenary, mesh: LineMesh, configuration: StaticConfiguration,
+    contact_wire_section: NDArray[np.float64] | None = None,
 ) -> CatenarySystem:
-    """Assemble M and K about the static configuration found by form finding."""
+    """Assemble M and K about the static configuration found by form finding.
+
+    ``contact_wire_section``: the remaining cross-section fraction of every contact-wire element
+    (wear; see :func:`wire_triplets`), applied to the matrices only: the static configuration
+    (dropper lengths and forces) stays the one of the unworn wire.
+    """
+    if contact_wire_section is not None:
+        section = np.asarray(contact_wire_section, dtype=float)
+        if section.shape != (mesh.n_nodes - 1,) or not np.all((section > 0) & (section <= 1)):
+            raise ValueError(f"contact_wire_section needs one value in (0, 1] per element "
+                             f"({mesh.n_nodes - 1}), got shape {section.shape}")
     rows, cols, k_vals, m_vals = full_catenary_triplets(
-        catenary, mesh, configuration.dropper_stiffness, configuration.dropper_length
+        catenary, mesh, configuration.dropper_stiffness, configuration.dropper_length,
+        contact_wire_section=contact_wire_section,
     )
     dof_of = catenary_dof_map(component_present(catenary, mesh))
     free = dof_of.ravel()
