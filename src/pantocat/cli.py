@@ -139,6 +139,26 @@ def _parser() -> argparse.ArgumentParser:
     batch.add_argument("--overwrite", action="store_true", help="replace an existing directory")
     _common(batch)
     batch.set_defaults(handler=_cmd_batch)
+
+    camp = sub.add_parser(
+        "campaign", help="run a Monte Carlo campaign of irregular lines (campaign file, TOML)",
+        description="Run every sample of every design point of CAMPAIGN (and each design "
+        "point's nominal run), streaming one statistics row per sample into OUTDIR/parts; "
+        "--resume continues an interrupted campaign. Exit code 1 if a sample failed.")
+    camp.add_argument("campaign", type=Path, help="campaign file (TOML, schema_version = 1)")
+    camp.add_argument("-o", "--output", required=True, type=Path, help="campaign directory")
+    camp.add_argument("--workers", type=int, default=None,
+                      help="worker processes (default: all cores; 1 runs in this process)")
+    camp.add_argument("--resume", action="store_true",
+                      help="continue the campaign in OUTDIR without recomputing finished samples")
+    _common(camp)
+    camp.set_defaults(handler=_cmd_campaign)
+
+    report = sub.add_parser("campaign-report", help="the criteria S1 ... Mnom of a campaign "
+                            "(seed 000 §4.1) per design point")
+    report.add_argument("directory", type=Path, help="campaign directory")
+    _common(report)
+    report.set_defaults(handler=_cmd_campaign_report)
     return parser
 
 
@@ -358,6 +378,41 @@ def _cmd_elasticity(args: argparse.Namespace) -> int:
               f"min {summary['elasticity_min_mm_per_N']:.4f}, "
               f"uniformity {summary['uniformity']:.3f}")
     return 0
+
+
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from pantocat.campaign import campaign_report, load_campaign, run_campaign
+
+    if args.workers is not None and args.workers < 1:
+        raise CaseError("--workers", args.workers, "must be >= 1")
+    campaign, base = load_campaign(args.campaign)
+    with _progress(args.quiet, "campaign", unit="sample") as progress:
+        run_campaign(campaign, base, args.output, workers=args.workers, resume=args.resume,
+                     progress=progress)
+    report = campaign_report(args.output)
+    _print_campaign(report, args.json)
+    return 1 if any(entry["failed"] for entry in report.values()) else 0
+
+
+def _cmd_campaign_report(args: argparse.Namespace) -> int:
+    from pantocat.campaign import campaign_report
+
+    _print_campaign(campaign_report(args.directory), args.json)
+    return 0
+
+
+def _print_campaign(report: dict[str, dict[str, Any]], as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(report, indent=2, allow_nan=False))
+        return
+    keys = ("M3", "Mnom", "Min3", "Max3", "S3", "S1", "S2")
+    print(f"{'design point':<16} {'n':>5} {'failed':>6} " + " ".join(f"{k:>8}" for k in keys))
+    for name, entry in report.items():
+        cells = []
+        for key in keys:
+            value = entry.get(key)
+            cells.append(f"{value:8.4f}" if isinstance(value, float) else f"{'n/a':>8}")
+        print(f"{name:<16} {entry['samples']:>5} {entry['failed']:>6} " + " ".join(cells))
 
 
 def _load_pantograph(name: str) -> Any:
