@@ -262,13 +262,23 @@ def _run_and_write(campaign_json: str, base_json: str, point_name: str, index: i
 
 def run_campaign(campaign: Campaign, base: Case, output: Path | str, *,
                  workers: int | None = None, resume: bool = False,
+                 scheduler: str | None = None, local_cluster: int | None = None,
                  progress: Callable[[int, int], None] | None = None) -> Path:
     """Run every (design point, sample) and the nominal runs; return ``statistics.parquet``.
 
     ``resume`` continues a campaign in ``output`` made from the same campaign and case: the
     samples already written are kept, the others run. Without it ``output`` must not exist or
-    be empty. ``workers``: processes (default all cores; 1 runs here).
+    be empty. Where the samples run: ``workers`` local processes (default all cores; 1 runs
+    here), or a Dask cluster, the running scheduler at ``scheduler`` (``tcp://HOST:PORT``) or a
+    ``local_cluster`` of that many worker processes started for the campaign. The Dask workers
+    must see ``output`` (a shared file system); each sample's result depends on its seed only,
+    so every way of running gives the same rows.
     """
+    if scheduler is not None and local_cluster is not None:
+        raise CaseError("--scheduler/--local-cluster", [scheduler, local_cluster],
+                        "one of them, not both")
+    if local_cluster is not None and local_cluster < 1:
+        raise CaseError("--local-cluster", local_cluster, "must be >= 1 worker")
     output = Path(output)
     record = {"campaign": campaign.model_dump(mode="json"),
               "case": base.model_dump(mode="json")}
@@ -297,7 +307,12 @@ def run_campaign(campaign: Campaign, base: Case, output: Path | str, *,
     if progress is not None:
         progress(done, total)
     n_workers = min(workers or os.cpu_count() or 1, max(1, len(tasks)))
-    if n_workers == 1:
+    if scheduler is not None or local_cluster is not None:
+        for _ in _run_on_dask(campaign, base, output, tasks, scheduler, local_cluster):
+            done += 1
+            if progress is not None:
+                progress(done, total)
+    elif n_workers == 1:
         for name, index in tasks:
             point = next(p for p in campaign.design_points if p.name == name)
             _write_row(_part_path(output, name, index), run_one(campaign, base, point, index))
@@ -317,6 +332,36 @@ def run_campaign(campaign: Campaign, base: Case, output: Path | str, *,
                 if progress is not None:
                     progress(done, total)
     return gather(output)
+
+
+def _run_on_dask(campaign: Campaign, base: Case, output: Path, tasks: list[tuple[str, int]],
+                 scheduler: str | None, local_cluster: int | None) -> Any:
+    """Run ``tasks`` on a Dask cluster; yield as each finishes."""
+    from distributed import Client, LocalCluster, as_completed
+
+    campaign_json = campaign.model_dump_json()
+    base_json = json.dumps(base.model_dump(mode="json"))
+    cluster = None
+    try:
+        if local_cluster is not None:
+            cluster = LocalCluster(n_workers=local_cluster, threads_per_worker=1,
+                                   processes=True, dashboard_address=None)
+            client = Client(cluster)
+        else:
+            try:
+                client = Client(scheduler, timeout=10)
+            except OSError as exc:
+                raise CaseError("--scheduler", scheduler,
+                                f"the address of a running Dask scheduler ({exc})") from None
+        with client:
+            futures = [client.submit(_run_and_write, campaign_json, base_json, name, index,
+                                     str(output), pure=False) for name, index in tasks]
+            for future in as_completed(futures):
+                future.result()
+                yield future
+    finally:
+        if cluster is not None:
+            cluster.close()
 
 
 def gather(output: Path) -> Path:

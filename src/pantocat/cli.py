@@ -151,6 +151,12 @@ def _parser() -> argparse.ArgumentParser:
                       help="worker processes (default: all cores; 1 runs in this process)")
     camp.add_argument("--resume", action="store_true",
                       help="continue the campaign in OUTDIR without recomputing finished samples")
+    where = camp.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                       help="run the samples on this Dask scheduler's workers (they must see "
+                            "OUTDIR)")
+    where.add_argument("--local-cluster", type=int, default=None, metavar="N",
+                       help="start a Dask cluster of N worker processes here and run on it")
     _common(camp)
     camp.set_defaults(handler=_cmd_campaign)
 
@@ -388,6 +394,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     campaign, base = load_campaign(args.campaign)
     with _progress(args.quiet, "campaign", unit="sample") as progress:
         run_campaign(campaign, base, args.output, workers=args.workers, resume=args.resume,
+                     scheduler=args.scheduler, local_cluster=args.local_cluster,
                      progress=progress)
     report = campaign_report(args.output)
     _print_campaign(report, args.json)

@@ -206,3 +206,18 @@ def test_other_irregularity_kinds_run(tmp_path: Path, irregularity: str) -> None
     assert all(r["error"] is None for r in rows)
     sigma = {r["sample"]: r["std_N"] for r in rows}
     assert sigma[0] != sigma[NOMINAL] and sigma[1] != sigma[0]
+
+
+def test_a_dask_local_cluster_gives_the_local_rows(tmp_path: Path) -> None:
+    """Issue 5: a 20-sample campaign on a 2-worker Dask LocalCluster gives per-sample statistics
+    identical to the local run (sample i's result depends on its seed only)."""
+    text = CAMPAIGN.replace("samples = 4", "samples = 20").replace(
+        '[[design_points]]\nname = "v280"\nspeed_kmh = 280.0\n', "")
+    campaign, case = load_campaign(_files(tmp_path, text))
+    local, dask = tmp_path / "local", tmp_path / "dask"
+    run_campaign(campaign, case, local, workers=1)
+    run_campaign(campaign, case, dask, local_cluster=2)
+    rows = {name: {(r["design_point"], r["sample"]): (r["mean_N"], r["std_N"], r["max_N"])
+                   for r in _rows(d)} for name, d in (("local", local), ("dask", dask))}
+    assert len(rows["local"]) == 21
+    assert rows["dask"] == rows["local"]
