@@ -384,7 +384,7 @@ def campaign_report(output: Path | str) -> dict[str, dict[str, Any]]:
     failures, from ``statistics.parquet``."""
     import pyarrow.parquet as pq
 
-    from pantocat.variability.criteria import campaign_criteria
+    from pantocat.variability.criteria import campaign_criteria, design_point_correlation
 
     path = Path(output) / STATISTICS_FILE
     if not path.is_file():
@@ -404,4 +404,39 @@ def campaign_report(output: Path | str) -> dict[str, dict[str, Any]]:
                 None if nominal is None else nominal["mean_N"],
                 None if nominal is None else nominal["std_N"]))
         report[name] = entry
+    # seed 000 eq 6.1: sigma / Fm of the same samples at two design points
+    ratio = {name: {r["sample"]: r["std_N"] / r["mean_N"] for r in rows
+                    if r["design_point"] == name and r["sample"] != NOMINAL
+                    and r["error"] is None} for name in report}
+    for name in report:
+        report[name]["correlation"] = {}
+        for other in report:
+            common = sorted(set(ratio[name]) & set(ratio[other]))
+            if other != name and len(common) >= 2:
+                r = design_point_correlation([ratio[name][i] for i in common],
+                                             [ratio[other][i] for i in common])
+                report[name]["correlation"][other] = None if r != r else r
     return report
+
+
+def campaign_figures(output: Path | str) -> list[Path]:
+    """Write the campaign's figures into ``output/figures`` (see
+    :func:`pantocat.report.plots.plot_campaign`) and return their paths."""
+    import pyarrow.parquet as pq
+
+    from pantocat.report.plots import plot_campaign
+
+    output = Path(output)
+    rows = pq.read_table(output / STATISTICS_FILE).to_pylist()
+    names = sorted({r["design_point"] for r in rows})
+    ratios: dict[str, Any] = {}
+    nominal: dict[str, float | None] = {}
+    for name in names:
+        good = sorted((r for r in rows if r["design_point"] == name and r["sample"] != NOMINAL
+                       and r["error"] is None), key=lambda r: r["sample"])
+        ratios[name] = np.array([r["std_N"] / r["mean_N"] for r in good])
+        nom = [r for r in rows if r["design_point"] == name and r["sample"] == NOMINAL
+               and r["error"] is None]
+        nominal[name] = nom[0]["std_N"] / nom[0]["mean_N"] if nom else None
+    return plot_campaign({k: v for k, v in ratios.items() if v.size}, nominal,
+                         output / "figures")

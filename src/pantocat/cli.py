@@ -402,9 +402,14 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
 
 
 def _cmd_campaign_report(args: argparse.Namespace) -> int:
-    from pantocat.campaign import campaign_report
+    from pantocat.campaign import campaign_figures, campaign_report
 
-    _print_campaign(campaign_report(args.directory), args.json)
+    report = campaign_report(args.directory)
+    figures = campaign_figures(args.directory)  # matplotlib: after the numbers
+    _print_campaign(report, args.json)
+    if not args.json:
+        for path in figures:
+            print(f"figure: {path}")
     return 0
 
 

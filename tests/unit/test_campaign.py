@@ -221,3 +221,47 @@ def test_a_dask_local_cluster_gives_the_local_rows(tmp_path: Path) -> None:
                    for r in _rows(d)} for name, d in (("local", local), ("dask", dask))}
     assert len(rows["local"]) == 21
     assert rows["dask"] == rows["local"]
+
+
+def test_a_campaign_killed_midway_resumes_with_every_sample_once(tmp_path: Path) -> None:
+    """Kill a real `pantocat campaign` process after some samples, then --resume it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    text = CAMPAIGN.replace("samples = 4", "samples = 12")
+    path = _files(tmp_path, text)
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "pantocat.cli", "campaign", str(path), "-o", str(out),
+               "--workers", "1", "--quiet"]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            parts = list((out / PARTS_DIR).glob("*.parquet")) if (out / PARTS_DIR).exists() else []
+            if len(parts) >= 3 or process.poll() is not None:
+                break
+            time.sleep(0.05)
+        os.kill(process.pid, signal.SIGKILL)
+    finally:
+        process.wait()
+    written = len(list((out / PARTS_DIR).glob("*.parquet")))
+    assert 3 <= written < 26, "the campaign was meant to die midway"
+    assert main(["campaign", str(path), "-o", str(out), "--workers", "1", "--quiet",
+                 "--resume"]) == 0
+    rows = _rows(out)
+    keys = [(r["design_point"], r["sample"]) for r in rows]
+    assert len(keys) == 26 and len(set(keys)) == 26
+
+
+def test_report_correlates_design_points_and_draws_figures(finished: Path) -> None:
+    from pantocat.campaign import campaign_figures
+
+    report = campaign_report(finished)
+    r = report["v250"]["correlation"]["v280"]
+    assert r == report["v280"]["correlation"]["v250"] and -1.0 <= r <= 1.0
+    files = campaign_figures(finished)
+    assert {f.name for f in files} == {"sigma_over_mean.png", "scatter_v250_v280.png"}
+    assert all(f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for f in files)

@@ -75,3 +75,42 @@ def plot_frequency_response(frequency: np.ndarray, response: np.ndarray, names: 
     top.set_title(title)
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def plot_campaign(ratios: dict[str, np.ndarray], nominal: dict[str, float | None],
+                  directory: Path) -> list[Path]:
+    """Histograms of sigma / Fm per design point (seed 000 Fig 6) and, for the first two design
+    points, the scatter of the same samples (seed 000 Fig 11); returns the files written."""
+    directory.mkdir(parents=True, exist_ok=True)
+    written = []
+    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+    for i, (name, values) in enumerate(ratios.items()):
+        ax.hist(values, bins=max(5, min(40, values.size // 5)), alpha=0.5, color=f"C{i}",
+                label=f"{name} ({values.size} samples)")
+        reference = nominal.get(name)
+        if reference is not None:
+            ax.axvline(reference, color=f"C{i}", ls="--", lw=1.0)
+    ax.set_xlabel("sigma / Fm [-]")
+    ax.set_ylabel("samples")
+    ax.set_title("sigma / Fm over the campaign (dashed: nominal line)")
+    ax.legend()
+    path = directory / "sigma_over_mean.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    written.append(path)
+    names = list(ratios)
+    if len(names) >= 2 and ratios[names[0]].size == ratios[names[1]].size:
+        a, b = ratios[names[0]], ratios[names[1]]
+        fig, ax = plt.subplots(figsize=(5, 5), constrained_layout=True)
+        ax.plot(a, b, "o", ms=3, alpha=0.6)
+        low, high = float(min(a.min(), b.min())), float(max(a.max(), b.max()))
+        ax.plot([low, high], [low, high], color="0.6", lw=0.8)
+        ax.set_xlabel(f"sigma / Fm, {names[0]}")
+        ax.set_ylabel(f"sigma / Fm, {names[1]}")
+        r = float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 and b.std() > 0 else float("nan")
+        ax.set_title(f"the same lines at two design points: r = {r:.3f}")
+        path = directory / f"scatter_{names[0]}_{names[1]}.png"
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        written.append(path)
+    return written
