@@ -18,7 +18,9 @@ A campaign file (TOML) names a base case, an irregularity, design points and a s
     static_force = 120.0
 
 Sample i of every design point uses the same irregular line (child i of the root seed), so
-design points can be correlated sample by sample (seed 000 eq 6.1); each design point also gets
+design points can be correlated sample by sample (seed 000 eq 6.1; for the aerodynamic kind the
+force signal also depends on the run's duration, so design points of other speeds draw other
+realizations, and every pantograph of a train gets the same signal); each design point also gets
 the nominal run (no irregularity) for Mnom. Results stream into the campaign directory: every
 finished sample writes its statistics row atomically as ``parts/<design>-<i>.parquet`` (a failed
 sample a row with its error), so an interrupted campaign resumes (``resume=True``) without
@@ -68,6 +70,8 @@ class Spectrum(FrozenModel):
             raise ValueError("needs one value per frequency")
         if any(b <= a for a, b in zip(self.frequency, self.frequency[1:], strict=False)):
             raise ValueError("frequencies must be strictly increasing")
+        if not all(np.isfinite(self.frequency)) or not all(np.isfinite(self.value)):
+            raise ValueError("frequencies and values must be finite")
         if any(v < 0 for v in self.value):
             raise ValueError("PSD values must be >= 0")
         return self
@@ -99,8 +103,14 @@ class Irregularity(FrozenModel):
                                  "sigma_mast_m")
             if self.level is None and any(s is None for s in sigmas):
                 raise ValueError("give both sigma_dropper_m and sigma_mast_m")
-        elif self.psd is None:
-            raise ValueError(f"{self.kind} needs a psd table")
+            if self.psd is not None:
+                raise ValueError("installation takes level or sigmas, not a psd")
+        else:
+            if self.psd is None:
+                raise ValueError(f"{self.kind} needs a psd table")
+            if self.level is not None or self.sigma_dropper_m is not None or (
+                    self.sigma_mast_m is not None):
+                raise ValueError(f"{self.kind} takes a psd, not level or sigmas")
         return self
 
 
@@ -121,7 +131,8 @@ class Campaign(FrozenModel):
     schema_version: int = quantity(1, unit="-", description="Campaign-file schema.", strict=True)
     case: str = quantity(unit="-", description="Catalog case or case file of the base case.")
     samples: int = quantity(unit="-", description="Samples per design point.", ge=1, le=100000)
-    seed: int = quantity(unit="-", description="Root seed (numpy SeedSequence).", ge=0)
+    seed: int = quantity(unit="-", description="Root seed (numpy SeedSequence).", ge=0,
+                         le=2**63 - 1)
     irregularity: Irregularity = quantity(unit="-", description="What varies.")
     design_points: tuple[DesignPoint, ...] = quantity(unit="-", description="Design points.",
                                                       min_length=1, max_length=50)
@@ -162,8 +173,17 @@ def load_campaign(path: Path | str) -> tuple[Campaign, Case]:
     source = campaign.case
     local = path.parent / source
     base = load_case(local if local.suffix == ".toml" and local.is_file() else source)
-    for point in campaign.design_points:
-        point_case(base, point)  # every design point must make a valid case
+    if campaign.irregularity.kind != "aerodynamic" and (
+            base.catenary.overlap is not None or base.catenary.measured_geometry is not None):
+        raise CaseError("irregularity.kind", campaign.irregularity.kind,
+                        "'aerodynamic' for a base case with an overlap or a measured geometry "
+                        "(the geometric kinds start from a design line)")
+    for k, point in enumerate(campaign.design_points):
+        try:
+            point_case(base, point)  # every design point must make a valid case
+        except CaseErrors as exc:
+            raise CaseErrors([CaseError(f"design_points[{k}] ({point.name}): {e.field}",
+                                        e.value, e.allowed) for e in exc.errors]) from None
     return campaign, base
 
 
@@ -238,11 +258,15 @@ def _part_path(directory: Path, point: str, index: int) -> Path:
 
 def _write_row(path: Path, row: dict[str, Any]) -> None:
     """Write one statistics row as a Parquet file atomically (temporary file, then rename)."""
+    import socket
+    import uuid
+
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     table = pa.Table.from_pylist([row])
-    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    # unique across hosts and retries of the same task (Dask workers share the directory)
+    temporary = path.with_name(f".{path.name}.{socket.gethostname()}.{uuid.uuid4().hex}.tmp")
     pq.write_table(table, temporary)
     os.replace(temporary, path)
 
@@ -295,10 +319,11 @@ def run_campaign(campaign: Campaign, base: Case, output: Path | str, *,
         if output.exists() and (not output.is_dir() or any(output.iterdir())):
             raise CaseError("-o/--output", str(output), "a new or empty directory (or "
                             "--resume to continue the campaign there)")
-        (output / PARTS_DIR).mkdir(parents=True, exist_ok=True)
+        output.mkdir(parents=True, exist_ok=True)
         temporary = output / f".{CAMPAIGN_FILE}.tmp"
         temporary.write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
         os.replace(temporary, output / CAMPAIGN_FILE)
+    (output / PARTS_DIR).mkdir(parents=True, exist_ok=True)
     tasks = [(p.name, i) for p in campaign.design_points
              for i in (NOMINAL, *range(campaign.samples))
              if not _part_path(output, p.name, i).exists()]
@@ -388,8 +413,8 @@ def campaign_report(output: Path | str) -> dict[str, dict[str, Any]]:
 
     path = Path(output) / STATISTICS_FILE
     if not path.is_file():
-        raise CaseError("campaign", str(output), f"a campaign directory with {STATISTICS_FILE}")
-    rows = pq.read_table(path).to_pylist()
+        gather(Path(output))  # an interrupted campaign: its parts
+    rows = [_usable(r) for r in pq.read_table(path).to_pylist()]
     report: dict[str, dict[str, Any]] = {}
     for name in sorted({r["design_point"] for r in rows}):
         mine = [r for r in rows if r["design_point"] == name]
@@ -419,6 +444,16 @@ def campaign_report(output: Path | str) -> dict[str, dict[str, Any]]:
     return report
 
 
+def _usable(row: dict[str, Any]) -> dict[str, Any]:
+    """A row whose statistics are undefined (None) or whose mean is not positive counts as
+    failed."""
+    if row["error"] is None and not (isinstance(row.get("mean_N"), float)
+                                     and isinstance(row.get("std_N"), float)
+                                     and row["mean_N"] > 0):
+        return {**row, "error": "undefined statistics (no mean contact force)"}
+    return row
+
+
 def campaign_figures(output: Path | str) -> list[Path]:
     """Write the campaign's figures into ``output/figures`` (see
     :func:`pantocat.report.plots.plot_campaign`) and return their paths."""
@@ -427,16 +462,17 @@ def campaign_figures(output: Path | str) -> list[Path]:
     from pantocat.report.plots import plot_campaign
 
     output = Path(output)
-    rows = pq.read_table(output / STATISTICS_FILE).to_pylist()
+    if not (output / STATISTICS_FILE).is_file():
+        gather(output)
+    rows = [_usable(r) for r in pq.read_table(output / STATISTICS_FILE).to_pylist()]
     names = sorted({r["design_point"] for r in rows})
     ratios: dict[str, Any] = {}
     nominal: dict[str, float | None] = {}
     for name in names:
         good = sorted((r for r in rows if r["design_point"] == name and r["sample"] != NOMINAL
                        and r["error"] is None), key=lambda r: r["sample"])
-        ratios[name] = np.array([r["std_N"] / r["mean_N"] for r in good])
+        ratios[name] = {r["sample"]: r["std_N"] / r["mean_N"] for r in good}
         nom = [r for r in rows if r["design_point"] == name and r["sample"] == NOMINAL
                and r["error"] is None]
         nominal[name] = nom[0]["std_N"] / nom[0]["mean_N"] if nom else None
-    return plot_campaign({k: v for k, v in ratios.items() if v.size}, nominal,
-                         output / "figures")
+    return plot_campaign({k: v for k, v in ratios.items() if v}, nominal, output / "figures")

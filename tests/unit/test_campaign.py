@@ -147,20 +147,21 @@ def test_cli_report_json(finished: Path, capsys: pytest.CaptureFixture[str]) -> 
 
 
 def test_a_failing_sample_is_recorded_and_the_campaign_goes_on(tmp_path: Path) -> None:
-    """Dropper errors of sigma 5 cm leave droppers slack in the built line, which no
-    tension-only form finding reaches: every irregular sample fails with that reason, the
-    nominal runs succeed, every row is written and the CLI exits 1."""
-    text = CAMPAIGN.replace("level = 2", "sigma_dropper_m = 0.05\nsigma_mast_m = 0.0")
+    """An aerodynamic force of kilonewtons pulls some pantographs off the wire at t = 0 (no
+    static contact): those samples fail with that reason, the others and the nominal runs
+    succeed, every row is written and the CLI exits 1."""
+    text = CAMPAIGN.replace('kind = "installation"\nlevel = 2',
+                            'kind = "aerodynamic"\n'
+                            'psd = {frequency = [1.0, 100.0], value = [1e5, 1e5]}')
     path = _files(tmp_path, text)
     out = tmp_path / "out"
     code = main(["campaign", str(path), "-o", str(out), "--workers", "1", "--quiet"])
     rows = _rows(out)
     assert code == 1 and len(rows) == 10
-    for row in rows:
-        if row["sample"] == NOMINAL:
-            assert row["error"] is None and row["std_N"] > 0
-        else:
-            assert "droppers to push" in row["error"] and row["std_N"] is None
+    failed = [r for r in rows if r["error"] is not None]
+    assert failed and all(r["sample"] != NOMINAL for r in failed)
+    assert all("static contact force" in r["error"] and r["std_N"] is None for r in failed)
+    assert all(r["error"] is None for r in rows if r["sample"] == NOMINAL)
 
 
 @pytest.mark.parametrize(("change", "field"), [
@@ -169,6 +170,10 @@ def test_a_failing_sample_is_recorded_and_the_campaign_goes_on(tmp_path: Path) -
     (("level = 2", "level = 9"), "irregularity.level"),
     (("name = \"v280\"", "name = \"v250\""), "design_points"),
     (("speed_kmh = 280.0", "speed_kmh = 900.0"), "design_points.1.speed_kmh"),
+    (("speed_kmh = 280.0", "speed_kmh = 500.0"), "design_points[1] (v280): run.speed_kmh"),
+    (("seed = 2014", "seed = 18446744073709551616"), "seed"),
+    (("level = 2", "level = 2\npsd = {frequency = [1.0, 2.0], value = [1.0, 1.0]}"),
+     "irregularity"),
 ])
 def test_bad_campaign_files_name_the_field(tmp_path: Path, change: tuple[str, str],
                                            field: str) -> None:
@@ -265,3 +270,28 @@ def test_report_correlates_design_points_and_draws_figures(finished: Path) -> No
     files = campaign_figures(finished)
     assert {f.name for f in files} == {"sigma_over_mean.png", "scatter_v250_v280.png"}
     assert all(f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for f in files)
+
+
+def test_a_psd_must_be_finite(tmp_path: Path) -> None:
+    text = CAMPAIGN.replace('kind = "installation"\nlevel = 2',
+                            'kind = "aerodynamic"\npsd = {frequency = [1.0, nan], value = [1.0, 1.0]}')
+    with pytest.raises(CaseErrors, match="finite"):
+        load_campaign(_files(tmp_path, text))
+
+
+def test_geometric_kinds_need_a_design_line(tmp_path: Path) -> None:
+    from pantocat.errors import CaseError
+
+    text = CAMPAIGN.replace('case = "case.toml"', 'case = "en50318-overlap"')
+    with pytest.raises(CaseError, match=r"irregularity\.kind"):
+        load_campaign(_files(tmp_path, text))
+
+
+def test_report_of_an_interrupted_campaign_gathers_its_parts(finished: Path,
+                                                             tmp_path: Path) -> None:
+    out = tmp_path / "partial"
+    (out / PARTS_DIR).mkdir(parents=True)
+    for part in sorted((finished / PARTS_DIR).glob("v250-*.parquet")):
+        (out / PARTS_DIR / part.name).write_bytes(part.read_bytes())
+    report = campaign_report(out)
+    assert list(report) == ["v250"] and report["v250"]["samples"] == 4

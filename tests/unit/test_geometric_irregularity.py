@@ -126,3 +126,14 @@ def test_irregularity_needs_a_design_line(catenary: Catenary) -> None:
     measured = catenary.model_copy(update={"measured_geometry": geometry})
     with pytest.raises(ValueError, match="design line"):
         installation_deviations(measured, ELEMENT, 0.01, 0.01, np.random.default_rng(0))
+
+
+def test_level_3_lines_can_be_built(catenary: Catenary) -> None:
+    """Level-3 errors leave some droppers without tension; form finding accepts them (within
+    0.1 N of zero) instead of refusing most samples."""
+    for i in range(6):
+        geometry = installation_deviations(
+            catenary, ELEMENT, *UNCERTAINTY_LEVELS[3],
+            np.random.default_rng(np.random.SeedSequence(1, spawn_key=(i,))))
+        irregular = catenary.model_copy(update={"measured_geometry": geometry})
+        form_find(irregular, build_mesh(irregular, ELEMENT))

@@ -77,14 +77,18 @@ def plot_frequency_response(frequency: np.ndarray, response: np.ndarray, names: 
     plt.close(fig)
 
 
-def plot_campaign(ratios: dict[str, np.ndarray], nominal: dict[str, float | None],
+def plot_campaign(ratios: dict[str, dict[int, float]], nominal: dict[str, float | None],
                   directory: Path) -> list[Path]:
-    """Histograms of sigma / Fm per design point (seed 000 Fig 6) and, for the first two design
-    points, the scatter of the same samples (seed 000 Fig 11); returns the files written."""
+    """Histograms of sigma / Fm per design point (``ratios``: sample index -> value; seed 000
+    Fig 6) and, for the first two design points, the scatter of the samples both have (seed
+    000 Fig 11); returns the files written."""
     directory.mkdir(parents=True, exist_ok=True)
-    written = []
+    written: list[Path] = []
+    if not ratios:
+        return written
     fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
-    for i, (name, values) in enumerate(ratios.items()):
+    for i, (name, by_sample) in enumerate(ratios.items()):
+        values = np.array(list(by_sample.values()))
         ax.hist(values, bins=max(5, min(40, values.size // 5)), alpha=0.5, color=f"C{i}",
                 label=f"{name} ({values.size} samples)")
         reference = nominal.get(name)
@@ -99,8 +103,10 @@ def plot_campaign(ratios: dict[str, np.ndarray], nominal: dict[str, float | None
     plt.close(fig)
     written.append(path)
     names = list(ratios)
-    if len(names) >= 2 and ratios[names[0]].size == ratios[names[1]].size:
-        a, b = ratios[names[0]], ratios[names[1]]
+    common = sorted(set(ratios[names[0]]) & set(ratios[names[1]])) if len(names) >= 2 else []
+    if len(common) >= 2:
+        a = np.array([ratios[names[0]][k] for k in common])
+        b = np.array([ratios[names[1]][k] for k in common])
         fig, ax = plt.subplots(figsize=(5, 5), constrained_layout=True)
         ax.plot(a, b, "o", ms=3, alpha=0.6)
         low, high = float(min(a.min(), b.min())), float(max(a.max(), b.max()))

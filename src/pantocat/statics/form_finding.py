@@ -54,6 +54,11 @@ from pantocat.fem.mesh import (
 )
 from pantocat.model.catenary import Catenary
 
+DROPPER_FORCE_TOLERANCE = 0.1
+"""Dropper force [N] below which (negative) form finding refuses a geometry. A dropper that
+hangs without tension (a line built with a too-long dropper, as the installation errors of seed
+002 level 3 make) comes out within a few hundredths of a newton of zero; real tensions are tens
+of newtons."""
 _DROPPER_WEIGHT_ITERATIONS = 20
 _SLACK_ITERATIONS = 50
 
@@ -249,7 +254,9 @@ def _check_geometry(
     length: NDArray[np.float64],
 ) -> None:
     errors: list[CaseError] = []
-    bad_force = np.flatnonzero(force <= 0.0)
+    # a dropper may hang without tension (a line built with a too-long dropper, which the
+    # forward solve leaves just slack): only a pushing one is impossible
+    bad_force = np.flatnonzero(force < -DROPPER_FORCE_TOLERANCE)
     if bad_force.size and catenary.measured_geometry is not None:
         i = bad_force[0]
         errors.append(CaseError(
