@@ -52,9 +52,10 @@ def installation_deviations(catenary: Catenary, element_length: float,
     """The contact-wire heights [m] at the supports and droppers of ``catenary`` built with
     dropper lengths off by N(0, sigma_dropper) and masts off by N(0, sigma_mast) [m] (seed 002
     §2.3.1.3; :data:`UNCERTAINTY_LEVELS`). A longer dropper lowers the wire; a higher mast
-    raises the wire and the messenger at its support. Errors large enough to leave a dropper
-    slack in the built line (centimetres) give heights that no tension-only form finding
-    reaches: the inverse static computation then refuses them (naming the dropper)."""
+    raises the wire and the messenger at its support. A dropper left without tension in the
+    built line (level 3 errors do that) comes back from the inverse static computation with a
+    force within 0.1 N of zero, which form finding accepts; a geometry that needs a pushing
+    dropper is refused, naming it."""
     if catenary.measured_geometry is not None or catenary.overlap is not None:
         raise ValueError("installation deviations start from a design line (no measured "
                          "geometry, no overlap)")
