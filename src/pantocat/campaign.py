@@ -404,44 +404,24 @@ def gather(output: Path) -> Path:
     return output / STATISTICS_FILE
 
 
-def campaign_report(output: Path | str) -> dict[str, dict[str, Any]]:
-    """Per design point: the criteria S1 ... Mnom (seed 000 §4.1), the sample counts and the
-    failures, from ``statistics.parquet``."""
+def _design_points(output: Path) -> dict[str, tuple[list[dict[str, Any]],
+                                                   dict[str, Any] | None, int]]:
+    """Per design point (sorted by name): its good sample rows (by sample index), its good
+    nominal row (or None) and its failed count, from ``statistics.parquet`` (gathered from the
+    parts first when an interrupted campaign has none)."""
     import pyarrow.parquet as pq
 
-    from pantocat.variability.criteria import campaign_criteria, design_point_correlation
-
-    path = Path(output) / STATISTICS_FILE
-    if not path.is_file():
-        gather(Path(output))  # an interrupted campaign: its parts
-    rows = [_usable(r) for r in pq.read_table(path).to_pylist()]
-    report: dict[str, dict[str, Any]] = {}
+    if not (output / STATISTICS_FILE).is_file():
+        gather(output)
+    rows = [_usable(r) for r in pq.read_table(output / STATISTICS_FILE).to_pylist()]
+    points = {}
     for name in sorted({r["design_point"] for r in rows}):
         mine = [r for r in rows if r["design_point"] == name]
         good = sorted((r for r in mine if r["sample"] != NOMINAL and r["error"] is None),
                       key=lambda r: r["sample"])
         nominal = next((r for r in mine if r["sample"] == NOMINAL and r["error"] is None), None)
-        entry: dict[str, Any] = {"samples": len(good),
-                                 "failed": sum(1 for r in mine if r["error"] is not None)}
-        if len(good) >= 2:
-            entry.update(campaign_criteria(
-                [r["mean_N"] for r in good], [r["std_N"] for r in good],
-                None if nominal is None else nominal["mean_N"],
-                None if nominal is None else nominal["std_N"]))
-        report[name] = entry
-    # seed 000 eq 6.1: sigma / Fm of the same samples at two design points
-    ratio = {name: {r["sample"]: r["std_N"] / r["mean_N"] for r in rows
-                    if r["design_point"] == name and r["sample"] != NOMINAL
-                    and r["error"] is None} for name in report}
-    for name in report:
-        report[name]["correlation"] = {}
-        for other in report:
-            common = sorted(set(ratio[name]) & set(ratio[other]))
-            if other != name and len(common) >= 2:
-                r = design_point_correlation([ratio[name][i] for i in common],
-                                             [ratio[other][i] for i in common])
-                report[name]["correlation"][other] = None if r != r else r
-    return report
+        points[name] = (good, nominal, sum(1 for r in mine if r["error"] is not None))
+    return points
 
 
 def _usable(row: dict[str, Any]) -> dict[str, Any]:
@@ -454,25 +434,47 @@ def _usable(row: dict[str, Any]) -> dict[str, Any]:
     return row
 
 
+def _ratios(good: list[dict[str, Any]]) -> dict[int, float]:
+    """sigma / Fm of each good sample, by sample index."""
+    return {r["sample"]: r["std_N"] / r["mean_N"] for r in good}
+
+
+def campaign_report(output: Path | str) -> dict[str, dict[str, Any]]:
+    """Per design point: the criteria S1 ... Mnom (seed 000 §4.1), the sample counts, the
+    failures and the correlation of sigma / Fm with every other design point (seed 000 eq 6.1,
+    over the samples both have)."""
+    from pantocat.variability.criteria import campaign_criteria, design_point_correlation
+
+    points = _design_points(Path(output))
+    report: dict[str, dict[str, Any]] = {}
+    for name, (good, nominal, failed) in points.items():
+        entry: dict[str, Any] = {"samples": len(good), "failed": failed}
+        if len(good) >= 2:
+            entry.update(campaign_criteria(
+                [r["mean_N"] for r in good], [r["std_N"] for r in good],
+                None if nominal is None else nominal["mean_N"],
+                None if nominal is None else nominal["std_N"]))
+        report[name] = entry
+    ratio = {name: _ratios(good) for name, (good, _, _) in points.items()}
+    for name in report:
+        report[name]["correlation"] = {}
+        for other in report:
+            common = sorted(set(ratio[name]) & set(ratio[other]))
+            if other != name and len(common) >= 2:
+                r = design_point_correlation([ratio[name][i] for i in common],
+                                             [ratio[other][i] for i in common])
+                report[name]["correlation"][other] = None if r != r else r
+    return report
+
+
 def campaign_figures(output: Path | str) -> list[Path]:
     """Write the campaign's figures into ``output/figures`` (see
     :func:`pantocat.report.plots.plot_campaign`) and return their paths."""
-    import pyarrow.parquet as pq
-
     from pantocat.report.plots import plot_campaign
 
     output = Path(output)
-    if not (output / STATISTICS_FILE).is_file():
-        gather(output)
-    rows = [_usable(r) for r in pq.read_table(output / STATISTICS_FILE).to_pylist()]
-    names = sorted({r["design_point"] for r in rows})
-    ratios: dict[str, Any] = {}
-    nominal: dict[str, float | None] = {}
-    for name in names:
-        good = sorted((r for r in rows if r["design_point"] == name and r["sample"] != NOMINAL
-                       and r["error"] is None), key=lambda r: r["sample"])
-        ratios[name] = {r["sample"]: r["std_N"] / r["mean_N"] for r in good}
-        nom = [r for r in rows if r["design_point"] == name and r["sample"] == NOMINAL
-               and r["error"] is None]
-        nominal[name] = nom[0]["std_N"] / nom[0]["mean_N"] if nom else None
-    return plot_campaign({k: v for k, v in ratios.items() if v}, nominal, output / "figures")
+    points = _design_points(output)
+    ratios = {name: _ratios(good) for name, (good, _, _) in points.items() if good}
+    nominal = {name: None if nom is None else nom["std_N"] / nom["mean_N"]
+               for name, (_, nom, _) in points.items()}
+    return plot_campaign(ratios, nominal, output / "figures")

@@ -831,6 +831,25 @@ def _dropper_at(col_start: NDArray[np.int64], col_ptr: NDArray[np.int64],
     return col_val[col_ptr[e] + i]
 
 
+@njit(cache=True, inline="always")
+def _point_on_dropper(shape: NDArray[np.float64], dofs: NDArray[np.int64], c: int,
+                      col_start: NDArray[np.int64], col_ptr: NDArray[np.int64],
+                      col_val: NDArray[np.float64], e: int) -> float:
+    """N_c · S⁻¹ g_e: contact point c's displacement per unit force of slack dropper e."""
+    nw = 0.0
+    for j in range(4):
+        nw += shape[c, j] * _dropper_at(col_start, col_ptr, col_val, e, dofs[c, j])
+    return nw
+
+
+@njit(cache=True, inline="always")
+def _dropper_on_dropper(col_start: NDArray[np.int64], col_ptr: NDArray[np.int64],
+                        col_val: NDArray[np.float64], e: int, mw: int, cw: int) -> float:
+    """g_d · S⁻¹ g_e: the stretch of the dropper (mw, cw) per unit force of slack dropper e."""
+    return (_dropper_at(col_start, col_ptr, col_val, e, mw)
+            - _dropper_at(col_start, col_ptr, col_val, e, cw))
+
+
 # --------------------------------------------------------------------------------------------
 # Time loop
 # --------------------------------------------------------------------------------------------
@@ -906,6 +925,9 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
     n_c = points.offset.size
     n_w = points.dofs.shape[1]
     varying_weights = points.weights.shape[0] > 1
+    varying_force = panto.force.shape[0] > 1
+    n_nodes = line.node_x.size
+    n_panto = points.pantograph.max() + 1
     ref_height, speed, x0, kc, prescribed = (line.params[0], line.params[1], line.params[2],
                                              line.params[3], line.params[4])
     moving_load = line.params[6] > 0.5
@@ -972,8 +994,8 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
 
         # ---- pantograph predictor --------------------------------------------------------------
         # external force (1 + alpha) F[n+1] - alpha F[n] (the same force when it is constant)
-        force_now = k if panto.force.shape[0] > 1 else 0
-        force_prev = k - 1 if panto.force.shape[0] > 1 else 0
+        force_now = k if varying_force else 0
+        force_prev = k - 1 if varying_force else 0
         for i in range(n_p):
             acc = beta1 * panto.force[force_now, i] - alpha * panto.force[force_prev, i]
             for j in range(n_p):
@@ -996,7 +1018,6 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
             work.up_free[i] = acc
 
         # ---- contact geometry at each point ----------------------------------------------------
-        n_nodes = line.node_x.size
         for c in range(n_c):
             x = x_ref + points.offset[c]
             wire = points.wire[c]
@@ -1114,12 +1135,8 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
                     sa[c, c] += 1.0
                     sb[c] = kc * gap_free[c]
                     for r in range(n_act):
-                        ed = work.active[r]
-                        nw = 0.0
-                        for j in range(4):
-                            nw += shape[c, j] * _dropper_at(col_start, col_ptr, col_val, ed,
-                                                            dofs[c, j])
-                        sa[c, n_c + r] = kc * beta1 * nw
+                        sa[c, n_c + r] = kc * beta1 * _point_on_dropper(
+                            shape, dofs, c, col_start, col_ptr, col_val, work.active[r])
                 else:
                     sa[c, c] = 1.0
             # rows of slack droppers
@@ -1129,10 +1146,8 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
                 for c in range(n_c):
                     sa[n_c + r, c] = -scale * g_wc[d, c]
                 for c in range(n_act):
-                    ed = work.active[c]
-                    gw = (_dropper_at(col_start, col_ptr, col_val, ed, drop.mw_dof[d])
-                          - _dropper_at(col_start, col_ptr, col_val, ed, drop.cw_dof[d]))
-                    sa[n_c + r, n_c + c] = -scale * gw
+                    sa[n_c + r, n_c + c] = -scale * _dropper_on_dropper(
+                        col_start, col_ptr, col_val, work.active[c], mw_dofs[d], cw_dofs[d])
                 sa[n_c + r, n_c + r] += 1.0
                 sb[n_c + r] = (1.0 - ratio) * t_corr[d]
             _solve_small(sa, sb, m_sys)
@@ -1149,12 +1164,8 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
                         for c2 in range(n_c):
                             gap -= beta1 * coupling[c, c2] * sb[c2]
                         for r in range(n_act):
-                            ed = work.active[r]
-                            nw = 0.0
-                            for j in range(4):
-                                nw += shape[c, j] * _dropper_at(col_start, col_ptr, col_val, ed,
-                                                                dofs[c, j])
-                            gap -= beta1 * sb[n_c + r] * nw
+                            gap -= beta1 * sb[n_c + r] * _point_on_dropper(
+                                shape, dofs, c, col_start, col_ptr, col_val, work.active[r])
                         if gap > 0.0:
                             touching[c] = 1
                             changed = True
@@ -1167,9 +1178,8 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
                     for c in range(n_c):
                         tension += kv * beta1 * sb[c] * g_wc[d, c]
                     for r in range(n_act):
-                        ed = work.active[r]
-                        gw = (_dropper_at(col_start, col_ptr, col_val, ed, drop.mw_dof[d])
-                              - _dropper_at(col_start, col_ptr, col_val, ed, drop.cw_dof[d]))
+                        gw = _dropper_on_dropper(col_start, col_ptr, col_val, work.active[r],
+                                                 mw_dofs[d], cw_dofs[d])
                         if gw != 0.0:
                             tension += kv * beta1 * sb[n_c + r] * gw
                     now_slack = 1 if tension < 0.0 else 0
@@ -1188,7 +1198,7 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
             fcs[c] = sb[c] if touching[c] == 1 else 0.0
         # a contact loss: some pantograph touches at none of its points
         lost = False
-        for pn in range(points.pantograph.max() + 1):
+        for pn in range(n_panto):
             pressed = False
             for c in range(n_c):
                 if points.pantograph[c] == pn and fcs[c] > 0.0:

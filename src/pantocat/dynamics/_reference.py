@@ -12,20 +12,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from pantocat.dynamics.simulate import PreparedRun
+from pantocat.dynamics.simulate import PreparedRun, contact_weight_matrix
 from pantocat.fem.banded import band_matvec, cho_solve, cholesky
 from pantocat.statics.equilibrium import contact_load_vector, static_contact_wire_height, take
-
-
-def _weight_matrix(prepared: PreparedRun, k: int) -> NDArray[np.float64]:
-    """Dense (P, n_p) weights of the contact points on the pantograph DOFs at step k."""
-    points = prepared.points
-    row = k if points.weights.shape[0] > 1 else 0
-    w = np.zeros((points.offset.size, prepared.pantograph.mass.shape[0]))
-    for c in range(points.offset.size):
-        used = points.dofs[c] >= 0
-        w[c, points.dofs[c][used]] = points.weights[row, c][used]
-    return w
 
 
 def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.float64]]:
@@ -71,7 +60,7 @@ def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.f
     slack = prepared.initial.slack.copy()
     c_slack = prepared.initial.slack_force.copy()
     n_prev = loads_at(run.start_position)
-    w_prev = _weight_matrix(prepared, 0)
+    w_prev = contact_weight_matrix(prepared.points, panto.mass.shape[0], 0)
     touching = fc > 0
     out_fc, out_panto, out_u = [], [], []
     b1 = 1 + alpha
@@ -88,7 +77,7 @@ def reference_run(prepared: PreparedRun, n_steps: int) -> dict[str, NDArray[np.f
                  - alpha * panto.force[min(k - 1, panto.force.shape[0] - 1)])
         up_free = sp_inv @ rhs_p
         loads = loads_at(x_ref)
-        w_now = _weight_matrix(prepared, k)
+        w_now = contact_weight_matrix(prepared.points, panto.mass.shape[0], k)
         w_c = cho_solve(factor, loads)
         z0 = np.array([static_contact_wire_height(system, x_ref + o, int(w))
                        for o, w in zip(offsets, prepared.points.wire, strict=True)])

@@ -62,7 +62,6 @@ class PreparedRun:
     operator: kernels.LinearOperator
     line: kernels.ContactLine
     points: kernels.ContactPoints
-    contact_pantograph: NDArray[np.int64]  # (P,) pantograph of each contact point
     contact_strip: NDArray[np.int64]  # (P,) strip of each contact point (0 without a pan head)
     droppers: kernels.DropperOps
     pantograph: kernels.PantographOps
@@ -72,6 +71,11 @@ class PreparedRun:
     @property
     def record_every(self) -> int:
         return self.case.run.record_every
+
+    @property
+    def contact_pantograph(self) -> NDArray[np.int64]:
+        """Pantograph of each contact point, shape (P,)."""
+        return self.points.pantograph
 
 
 @dataclass(frozen=True)
@@ -90,6 +94,9 @@ class SharedSystem:
     operator: kernels.LinearOperator
     droppers: kernels.DropperOps
     static_solver: StaticSolver
+    contact_wire_section: NDArray[np.float64] | None = None
+    """The worn contact wire's remaining section per element the matrices were built with
+    (None: the new wire)."""
 
 
 def build_system(case: Case, contact_wire_section: NDArray[np.float64] | None = None
@@ -114,21 +121,14 @@ SHARED_FIELDS = ("catenary", "run.element_length", "run.time_step", "run.integra
 coefficients, so a parameter of the integrator not in use changes nothing)."""
 
 
-def shared_key(case: Case, contact_wire_section: NDArray[np.float64] | None = None) -> str:
-    """The fields that fix the catenary matrices and the time-step operator, as canonical JSON
-    (with a worn contact wire, a digest of its section per element).
+def shared_key(case: Case) -> str:
+    """The fields that fix the catenary matrices and the time-step operator, as canonical JSON.
 
-    Two cases with equal keys can share one :class:`SharedSystem`.
+    Two cases with equal keys can share one :class:`SharedSystem` (built for the new wire or,
+    with :attr:`SharedSystem.contact_wire_section`, for a worn one).
     """
     co = IntegratorCoefficients.from_run(case.run)
-    worn = None
-    if contact_wire_section is not None:
-        import hashlib
-
-        worn = hashlib.sha256(np.ascontiguousarray(contact_wire_section,
-                                                   dtype=np.float64).tobytes()).hexdigest()
     return json.dumps({
-        "contact_wire_section": worn,
         "catenary": case.catenary.model_dump(mode="json"),
         "element_length": case.run.element_length,
         # the integrator through its effective coefficients: parameters of the integrator not
@@ -168,8 +168,8 @@ def prepare_shared(case: Case, contact_wire_section: NDArray[np.float64] | None 
     solver = StaticSolver(system)
     if drop.compression_ratio < 1.0:
         _ = solver.dropper_columns  # computed once here, shared by every run of this system
-    return SharedSystem(shared_key(case, contact_wire_section), system, configuration,
-                        coefficients, operator, droppers, solver)
+    return SharedSystem(shared_key(case), system, configuration, coefficients, operator,
+                        droppers, solver, contact_wire_section)
 
 
 def contact_wire_offset_at_nodes(node_x: NDArray[np.float64], position: NDArray[np.float64],
@@ -192,8 +192,7 @@ def contact_wire_offset_at_nodes(node_x: NDArray[np.float64], position: NDArray[
     return np.column_stack([dz, np.gradient(dz, node_x)])
 
 
-def contact_points(case: Case, n_steps: int
-                   ) -> tuple[kernels.ContactPoints, NDArray[np.int64], NDArray[np.int64]]:
+def contact_points(case: Case, n_steps: int) -> tuple[kernels.ContactPoints, NDArray[np.int64]]:
     """Where the train's pantographs touch the wire, and with which weights on their DOFs.
 
     One point per pantograph, collector strip and contact wire: pantograph p
@@ -204,7 +203,7 @@ def contact_points(case: Case, n_steps: int
     from it), which sets the point's weights on the strip's heave, roll and modes at every time
     step.
 
-    Returns the kernel's :class:`ContactPoints` and the pantograph and strip of each point.
+    Returns the kernel's :class:`ContactPoints` and the strip of each point.
     """
     panto = case.pantograph
     run = case.run
@@ -237,8 +236,19 @@ def contact_points(case: Case, n_steps: int
         offset=offset, wire=wire, pantograph=np.array([p for p, _ in pairs], dtype=np.int64),
         dofs=np.ascontiguousarray(np.stack(table_dofs)),
         weights=np.ascontiguousarray(np.stack(weights, axis=1)))
-    return (points, np.array([p for p, _ in pairs], dtype=np.int64),
-            np.array([s for _, s in pairs], dtype=np.int64))
+    return points, np.array([s for _, s in pairs], dtype=np.int64)
+
+
+def contact_weight_matrix(points: kernels.ContactPoints, n_dofs: int, k: int
+                          ) -> NDArray[np.float64]:
+    """Dense weights of the contact points on the ``n_dofs`` pantograph DOFs at step k, shape
+    (P, n_dofs): row c gives point c's vertical position ``w_c @ u_p``."""
+    row = k if points.weights.shape[0] > 1 else 0
+    weights = np.zeros((points.offset.size, n_dofs))
+    for c in range(points.offset.size):
+        used = points.dofs[c] >= 0
+        weights[c, points.dofs[c][used]] = points.weights[row, c][used]
+    return weights
 
 
 def train_matrices(case: Case) -> tuple[NDArray[np.float64], NDArray[np.float64],
@@ -284,8 +294,7 @@ def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem 
         shared = prepare_shared(case)
     else:
         check_case(case)
-        if json.loads(shared_key(case)) | {"contact_wire_section": None} != json.loads(
-                shared.key) | {"contact_wire_section": None}:
+        if shared_key(case) != shared.key:
             raise ValueError("the case does not match the shared system: its catenary, element "
                              "length, time step or integrator differ")
     run = case.run
@@ -325,27 +334,24 @@ def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem 
                                        np.ascontiguousarray(force_rows))
 
     if moving_force is None:
-        points, point_pantograph, point_strip = contact_points(case, run.n_steps)
-        weights = np.zeros((points.offset.size, mass_p.shape[0]))
-        for c in range(points.offset.size):
-            weights[c, points.dofs[c]] = points.weights[0, c]
+        points, point_strip = contact_points(case, run.n_steps)
         initial = solver.solve_pantographs(PantographContact(
             stiffness=stiffness_p, force=force_p, contact_stiffness=run.contact_stiffness,
-            positions=run.start_position + points.offset, wires=points.wire, weights=weights,
-            pantograph_of_contact=point_pantograph))
+            positions=run.start_position + points.offset, wires=points.wire,
+            weights=contact_weight_matrix(points, mass_p.shape[0], 0),
+            pantograph_of_contact=points.pantograph))
     else:  # one point per contact wire, no pantograph
         points = kernels.ContactPoints(offset=np.zeros(n_wires),
                                        wire=np.arange(n_wires, dtype=np.int64),
                                        pantograph=np.zeros(n_wires, dtype=np.int64),
                                        dofs=np.full((n_wires, 1), -1, np.int64),
                                        weights=np.zeros((1, n_wires, 1)))
-        point_pantograph = np.zeros(n_wires, dtype=np.int64)
         point_strip = np.zeros(n_wires, dtype=np.int64)
         initial = solver.solve(run.start_position, force=moving_force)
         initial = StaticState(initial.displacement, np.zeros(mass_p.shape[0]),
                               initial.contact_force, initial.slack, initial.slack_force)
     return PreparedRun(case, system, shared.configuration, initial, coefficients,
-                       shared.operator, line, points, point_pantograph, point_strip,
+                       shared.operator, line, points, point_strip,
                        shared.droppers, pantograph, run.n_steps, moving_force)
 
 

@@ -135,18 +135,14 @@ def upper_dropper_dofs(catenary: Catenary, mesh: LineMesh) -> NDArray[np.int64]:
     return upper
 
 
-def stitch_triplets(catenary: Catenary, mesh: LineMesh
-                    ) -> list[tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64],
-                                    NDArray[np.float64]]]:
-    """Triplets of every stitch wire's beam elements in the full numbering (c node +
-    component); its end nodes use the messenger's DOFs (clamped to it)."""
-    stitch = catenary.stitch_wire
-    if stitch is None:
+def stitch_wire_dofs(catenary: Catenary, mesh: LineMesh
+                     ) -> list[tuple[slice, NDArray[np.int64], NDArray[np.int64]]]:
+    """For every stitch wire: its nodes (a slice) and the full DOF numbers (c node + component)
+    of its displacement and slope there; its end nodes use the messenger's (clamped to it)."""
+    if catenary.stitch_wire is None:
         return []
     c = component_count(catenary)
     w_comp, theta_comp = stitch_components(catenary)
-    wire = Wire(tension=stitch.tension, mass_per_length=stitch.mass_per_length,
-                bending_stiffness=stitch.bending_stiffness)
     out = []
     for first, last in mesh.stitch_nodes:
         nodes = np.arange(first, last + 1)
@@ -154,8 +150,22 @@ def stitch_triplets(catenary: Catenary, mesh: LineMesh
         dof_theta = c * nodes + theta_comp
         dof_w[[0, -1]] = c * nodes[[0, -1]] + MW_W
         dof_theta[[0, -1]] = c * nodes[[0, -1]] + MW_THETA
-        out.append(wire_triplets(mesh.node_x[first:last + 1], wire, dof_w, dof_theta))
+        out.append((slice(first, last + 1), dof_w, dof_theta))
     return out
+
+
+def stitch_triplets(catenary: Catenary, mesh: LineMesh
+                    ) -> list[tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64],
+                                    NDArray[np.float64]]]:
+    """Triplets of every stitch wire's beam elements in the full numbering
+    (:func:`stitch_wire_dofs`)."""
+    stitch = catenary.stitch_wire
+    if stitch is None:
+        return []
+    wire = Wire(tension=stitch.tension, mass_per_length=stitch.mass_per_length,
+                bending_stiffness=stitch.bending_stiffness)
+    return [wire_triplets(mesh.node_x[nodes], wire, dof_w, dof_theta)
+            for nodes, dof_w, dof_theta in stitch_wire_dofs(catenary, mesh)]
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ import xarray as xr
 from pantocat.model.case import StatisticsSettings
 from pantocat.signals.filters import lowpass
 from pantocat.signals.statistics import ContactForceStatistics
+from pantocat.variability.criteria import design_point_correlation
 
 
 def plot_contact_force(result: xr.Dataset, settings: StatisticsSettings,
@@ -113,7 +114,7 @@ def plot_campaign(ratios: dict[str, dict[int, float]], nominal: dict[str, float 
         ax.plot([low, high], [low, high], color="0.6", lw=0.8)
         ax.set_xlabel(f"sigma / Fm, {names[0]}")
         ax.set_ylabel(f"sigma / Fm, {names[1]}")
-        r = float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 and b.std() > 0 else float("nan")
+        r = design_point_correlation(a, b)
         ax.set_title(f"the same lines at two design points: r = {r:.3f}")
         path = directory / f"scatter_{names[0]}_{names[1]}.png"
         fig.savefig(path, dpi=120)

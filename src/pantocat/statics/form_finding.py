@@ -28,6 +28,7 @@ reported as :class:`~pantocat.errors.CaseError`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse
@@ -40,6 +41,7 @@ from pantocat.fem.assembly import (
     component_present,
     full_catenary_triplets,
     stitch_triplets,
+    stitch_wire_dofs,
     upper_dropper_dofs,
     wire_gravity_load,
     wire_stiffness_sparse,
@@ -154,7 +156,7 @@ def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
     k_cw = wire_stiffness_sparse(node_x, catenary.contact_wire)
     gravity_cw = wire_gravity_load(node_x, catenary.contact_wire.mass_per_length).ravel()
     gravity_cw[2 * dropper_nodes] -= droppers.clamp_mass_contact_wire * GRAVITY
-    k_up, gravity_up, mw_index, upper_index, support_index = _upper_wires(catenary, mesh)
+    upper = _upper_wires(catenary, mesh)
 
     prescribed_cw = np.concatenate([2 * support_nodes, 2 * dropper_nodes])
     values_cw = np.concatenate([support_cw, targets])
@@ -171,14 +173,15 @@ def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
         dropper_force = reactions_cw[is_dropper]
         support_force_cw = reactions_cw[~is_dropper]
 
-        load_up = gravity_up.copy()
+        load_up = upper.load.copy()
         # every contact wire hangs on its own droppers, each with its clamp on the wire above
-        np.subtract.at(load_up, upper_index, catenary.contact_wire_count * (
+        np.subtract.at(load_up, upper.dropper, catenary.contact_wire_count * (
             half_weight + dropper_force + droppers.clamp_mass_messenger_wire * GRAVITY))
-        z_up, support_force_mw = _solve_prescribed(k_up, load_up, support_index, support_mw)
-        z_mw = z_up[mw_index]
+        z_up, support_force_mw = _solve_prescribed(upper.stiffness, load_up, upper.support,
+                                                   support_mw)
+        z_mw = z_up[upper.messenger]
 
-        gap = z_up[upper_index] - z_cw[2 * dropper_nodes]
+        gap = z_up[upper.dropper] - z_cw[2 * dropper_nodes]
         if droppers.stiffness is not None:
             stiffness = np.full(dropper_nodes.size, droppers.stiffness)
             new_length = gap - dropper_force / stiffness
@@ -204,12 +207,19 @@ def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
     )
 
 
-def _upper_wires(catenary: Catenary, mesh: LineMesh
-                  ) -> tuple[scipy.sparse.csr_matrix, NDArray[np.float64], NDArray[np.int64],
-                             NDArray[np.int64], NDArray[np.int64]]:
-    """The messenger wire and the stitch wires clamped to it, alone: stiffness and gravity load
-    over their own DOFs, the index of the messenger's (w, theta) at every node (flattened, node
-    major), of each dropper position's upper end, and of the messenger at each support."""
+class _UpperWires(NamedTuple):
+    """The messenger wire and the stitch wires clamped to it, over their own DOFs."""
+
+    stiffness: scipy.sparse.csr_matrix
+    load: NDArray[np.float64]  # gravity of the wires [N, N·m]
+    messenger: NDArray[np.int64]  # index of the messenger's (w, theta) at every node, flattened
+    dropper: NDArray[np.int64]  # index of each dropper position's upper end
+    support: NDArray[np.int64]  # index of the messenger at each support
+    full: NDArray[np.int64]  # full DOF number (c node + component) of each of their DOFs
+
+
+def _upper_wires(catenary: Catenary, mesh: LineMesh) -> _UpperWires:
+    """The messenger wire and the stitch wires clamped to it, alone (see :class:`_UpperWires`)."""
     n = mesh.n_nodes
     c = component_count(catenary)
     present = component_present(catenary, mesh)
@@ -232,21 +242,14 @@ def _upper_wires(catenary: Catenary, mesh: LineMesh
     mw_load = wire_gravity_load(mesh.node_x, catenary.messenger_wire.mass_per_length)
     load[compact[c * node + MW_W]] += mw_load[:, 0]
     load[compact[c * node + MW_W + 1]] += mw_load[:, 1]
-    stitch = catenary.stitch_wire
-    if stitch is not None:
-        w_comp, theta_comp = stitch_components(catenary)
-        for first, last in mesh.stitch_nodes:
-            nodes = np.arange(first, last + 1)
-            dof_w = c * nodes + w_comp
-            dof_theta = c * nodes + theta_comp
-            dof_w[[0, -1]] = c * nodes[[0, -1]] + MW_W
-            dof_theta[[0, -1]] = c * nodes[[0, -1]] + MW_W + 1
-            sw_load = wire_gravity_load(mesh.node_x[first:last + 1], stitch.mass_per_length)
-            np.add.at(load, compact[dof_w], sw_load[:, 0])
-            np.add.at(load, compact[dof_theta], sw_load[:, 1])
+    for nodes, dof_w, dof_theta in stitch_wire_dofs(catenary, mesh):
+        assert catenary.stitch_wire is not None
+        sw_load = wire_gravity_load(mesh.node_x[nodes], catenary.stitch_wire.mass_per_length)
+        np.add.at(load, compact[dof_w], sw_load[:, 0])
+        np.add.at(load, compact[dof_theta], sw_load[:, 1])
     mw_index = np.column_stack([compact[c * node + MW_W], compact[c * node + MW_W + 1]]).ravel()
-    return (stiffness, load, mw_index, compact[upper_dropper_dofs(catenary, mesh)],
-            compact[c * mesh.support_nodes + MW_W])
+    return _UpperWires(stiffness, load, mw_index, compact[upper_dropper_dofs(catenary, mesh)],
+                       compact[c * mesh.support_nodes + MW_W], np.flatnonzero(upper.ravel()))
 
 
 def _check_geometry(
@@ -307,15 +310,8 @@ def static_shape(catenary: Catenary, mesh: LineMesh, configuration: StaticConfig
 
     load = np.zeros(c * n)
     gw_cw = wire_gravity_load(mesh.node_x, catenary.contact_wire.mass_per_length)
-    gw_mw = wire_gravity_load(mesh.node_x, catenary.messenger_wire.mass_per_length)
-    load[MW_W::c], load[MW_W + 1::c] = gw_mw[:, 0], gw_mw[:, 1]
-    _, up_load, _, _, _ = _upper_wires(catenary, mesh)
-    upper_present = np.zeros((n, c), dtype=bool)
-    upper_present[:, [MW_W, MW_W + 1]] = True
-    if catenary.stitch_wire is not None:
-        comps = list(stitch_components(catenary))
-        upper_present[:, comps] = component_present(catenary, mesh)[:, comps]
-    load[np.flatnonzero(upper_present.ravel())] = up_load  # messenger and stitch wires' weight
+    upper = _upper_wires(catenary, mesh)
+    load[upper.full] = upper.load  # the messenger's and the stitch wires' weight
     design_cw = support_heights(catenary, mesh)
     if support_offset is not None:
         design_cw = design_cw + np.asarray(support_offset, dtype=float)
