@@ -418,13 +418,21 @@ def _print_campaign(report: dict[str, dict[str, Any]], as_json: bool) -> None:
         print(json.dumps(report, indent=2, allow_nan=False))
         return
     keys = ("M3", "Mnom", "Min3", "Max3", "S3", "S1", "S2")
-    print(f"{'design point':<16} {'n':>5} {'failed':>6} " + " ".join(f"{k:>8}" for k in keys))
+    print(f"{'design point':<16} {'km/h':>6} {'n':>5} {'failed':>6} "
+          + " ".join(f"{k:>8}" for k in keys) + f" {'Fm':>7} {'Fm-3s min':>9} {'limits':>7}")
     for name, entry in report.items():
         cells = []
         for key in keys:
             value = entry.get(key)
             cells.append(f"{value:8.4f}" if isinstance(value, float) else f"{'n/a':>8}")
-        print(f"{name:<16} {entry['samples']:>5} {entry['failed']:>6} " + " ".join(cells))
+        if "Fm_N" in entry:
+            verdict = "ok" if entry["within_limits"] else "outside"
+            cells.append(f"{entry['Fm_N']['mean']:7.1f} {entry['Fm_minus_3sigma_N']['min']:9.1f} "
+                         f"{verdict:>7}")
+        print(f"{name:<16} {entry['speed_kmh']:6.1f} {entry['samples']:>5} "
+              f"{entry['failed']:>6} " + " ".join(cells))
+    print("Fm: mean over the samples [N]; Fm-3s min: the lowest Fm - 3 sigma [N]; limits: every "
+          "sample's Fm within the mean-force limit curves and Fm - 3 sigma > 0")
 
 
 def _load_pantograph(name: str) -> Any:

@@ -174,6 +174,22 @@ def test_a_failing_sample_is_recorded_and_the_campaign_goes_on(tmp_path: Path) -
     (("seed = 2014", "seed = 18446744073709551616"), "seed"),
     (("level = 2", "level = 2\npsd = {frequency = [1.0, 2.0], value = [1.0, 1.0]}"),
      "irregularity"),
+    (("level = 2", "level = 2\nmean_force_interval = [-13.0, 13.0]"), "irregularity"),
+    (("kind = \"installation\"\nlevel = 2",
+      "kind = \"aerodynamic\"\nmean_force_interval = [13.0, -13.0]"), "irregularity"),
+    (("kind = \"installation\"\nlevel = 2", "kind = \"aerodynamic\""), "irregularity"),
+    (("kind = \"installation\"\nlevel = 2", "kind = \"wear\"\nnominal_area_mm2 = 150.0"),
+     "irregularity"),
+    (("kind = \"installation\"\nlevel = 2",
+      "kind = \"wear\"\nnominal_area_mm2 = 150.0\n"
+      "wear_law = {k1 = -1.0, k2 = 0.0, alpha = 0.0, beta = 1.0, current_A = 0.0}"),
+     "irregularity.wear_law.k1"),
+    (("kind = \"installation\"\nlevel = 2",
+      "kind = \"wear\"\nnominal_area_mm2 = 150.0\npassages = 0.0\n"
+      "wear_law = {k1 = 1.0, k2 = 0.0, alpha = 0.0, beta = 1.0, current_A = 0.0}"),
+     "irregularity.passages"),
+    (("seed = 2014", "seed = 2014\nmean_force_limits = {minimum = [0.0005]}"),
+     "mean_force_limits.minimum"),
 ])
 def test_bad_campaign_files_name_the_field(tmp_path: Path, change: tuple[str, str],
                                            field: str) -> None:
@@ -268,7 +284,8 @@ def test_report_correlates_design_points_and_draws_figures(finished: Path) -> No
     r = report["v250"]["correlation"]["v280"]
     assert r == report["v280"]["correlation"]["v250"] and -1.0 <= r <= 1.0
     files = campaign_figures(finished)
-    assert {f.name for f in files} == {"sigma_over_mean.png", "scatter_v250_v280.png"}
+    assert {f.name for f in files} == {"sigma_over_mean.png", "scatter_v250_v280.png",
+                                       "speed_sweep.png"}
     assert all(f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for f in files)
 
 
@@ -291,7 +308,208 @@ def test_report_of_an_interrupted_campaign_gathers_its_parts(finished: Path,
                                                              tmp_path: Path) -> None:
     out = tmp_path / "partial"
     (out / PARTS_DIR).mkdir(parents=True)
+    (out / "campaign.json").write_text((finished / "campaign.json").read_text())
     for part in sorted((finished / PARTS_DIR).glob("v250-*.parquet")):
         (out / PARTS_DIR / part.name).write_bytes(part.read_bytes())
     report = campaign_report(out)
     assert list(report) == ["v250"] and report["v250"]["samples"] == 4
+
+
+def test_the_signal_store_holds_every_samples_contact_force(finished: Path,
+                                                            tmp_path: Path) -> None:
+    """signals.zarr holds, per design point, each sample's and the nominal run's contact force
+    and height: the same values (float32) as running the sample again by itself."""
+    import numpy as np
+
+    from pantocat.campaign import load_signals, run_one
+
+    campaign, case = load_campaign(_files(tmp_path))
+    point = campaign.design_points[1]
+    stored = load_signals(finished, point.name)
+    assert stored["contact_force"].dims == ("sample", "time")
+    assert stored["contact_force"].shape[0] == 4
+    assert not np.isnan(stored["contact_force"].values).any()
+    for index, name in ((2, "contact_force"), (NOMINAL, "nominal_contact_force")):
+        _, signals = run_one(campaign, case, point, index)
+        assert signals is not None
+        values = stored[name].values if index == NOMINAL else stored[name].values[index]
+        np.testing.assert_allclose(values, signals["contact_force"].astype(np.float32),
+                                   rtol=1e-6, atol=1e-4)
+    # the positions are the leading pantograph's, at the design point's speed
+    v = np.diff(stored["position"].values) / np.diff(stored["time"].values)
+    np.testing.assert_allclose(v, 280.0 / 3.6, rtol=1e-9)
+    from pantocat.errors import CaseError
+
+    with pytest.raises(CaseError, match="design point"):
+        load_signals(finished, "v999")
+
+
+def test_a_failed_samples_signals_stay_empty(tmp_path: Path) -> None:
+    import numpy as np
+
+    from pantocat.campaign import load_signals
+
+    text = CAMPAIGN.replace('kind = "installation"\nlevel = 2',
+                            'kind = "aerodynamic"\n'
+                            'psd = {frequency = [1.0, 100.0], value = [1e5, 1e5]}')
+    campaign, case = load_campaign(_files(tmp_path, text))
+    out = tmp_path / "out"
+    run_campaign(campaign, case, out, workers=1)
+    rows = [r for r in _rows(out) if r["design_point"] == "v250" and r["sample"] != NOMINAL]
+    force = load_signals(out, "v250")["contact_force"].values
+    for r in rows:
+        assert np.isnan(force[r["sample"]]).all() == (r["error"] is not None)
+
+
+def test_the_aerodynamic_mean_force_has_the_given_95_percent_interval() -> None:
+    """Seed 000 §2.3: the mean aerodynamic force varies within about ±13 N (95 %)."""
+    import numpy as np
+
+    from pantocat.campaign import Irregularity, aerodynamic_force
+
+    irregularity = Irregularity(kind="aerodynamic", mean_force_interval=(-13.0, 13.0))
+    offsets = np.array([aerodynamic_force(irregularity, 10, 1e-3,
+                                          np.random.default_rng(k))[1] for k in range(4000)])
+    inside = np.mean(np.abs(offsets) <= 13.0)
+    assert abs(inside - 0.95) < 0.012  # 3.5 binomial sigmas of 4000 draws
+    assert abs(offsets.mean()) < 0.4
+    force, offset = aerodynamic_force(irregularity, 10, 1e-3, np.random.default_rng(1))
+    np.testing.assert_array_equal(force, np.full(10, offset))
+
+
+def test_an_aerodynamic_mean_force_moves_the_mean_contact_force(tmp_path: Path) -> None:
+    text = CAMPAIGN.replace('kind = "installation"\nlevel = 2',
+                            'kind = "aerodynamic"\nmean_force_interval = [-13.0, 13.0]')
+    text = text.replace("samples = 4", "samples = 3").replace(
+        '[[design_points]]\nname = "v280"\nspeed_kmh = 280.0\n', "")
+    path = _files(tmp_path, text)
+    # the EN 50318 pantograph's static force acts on its frame (mass 1): so does this force
+    (tmp_path / "case.toml").write_text(CASE + "\n[pantograph.aerodynamic]\nmass_index = 1\n")
+    campaign, case = load_campaign(path)
+    out = tmp_path / "out"
+    run_campaign(campaign, case, out, workers=1)
+    rows = {r["sample"]: r for r in _rows(out)}
+    for index in range(3):
+        shift = rows[index]["mean_N"] - rows[NOMINAL]["mean_N"]
+        # the mean contact force follows the constant force (not exactly: a 55 m section's
+        # mean also depends on the line's elasticity under the larger force)
+        assert shift == pytest.approx(rows[index]["aerodynamic_offset_N"], rel=0.05)
+    # exactly: sample 0 is the nominal line with the static force raised by its offset
+    from pantocat.campaign import DesignPoint, run_one
+
+    raised = DesignPoint(name="raised", static_force=case.pantograph.static_force
+                         + rows[0]["aerodynamic_offset_N"])
+    row, _ = run_one(campaign, case, raised, NOMINAL)
+    assert row["std_N"] == pytest.approx(rows[0]["std_N"], rel=1e-9)
+    assert row["mean_N"] == pytest.approx(rows[0]["mean_N"], rel=1e-9)
+
+
+WEAR = """kind = "wear"
+nominal_area_mm2 = 150.0
+passages = 1e6
+wear_law = {k1 = 9.03e-7, k2 = 0.0, alpha = 0.0, beta = 1.0, current_A = 0.0}"""
+"""Seed 000 eq 2.1 with k2 = 0, alpha = 0, beta = 1 at 250 km/h: A = 1e-9 F² mm² per passage
+(k1 = 1e-9 F0 H V0 / V)."""
+
+
+@pytest.fixture(scope="module")
+def worn(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    base = tmp_path_factory.mktemp("wear")
+    text = CAMPAIGN.replace('kind = "installation"\nlevel = 2', WEAR).replace(
+        "samples = 4", "samples = 3")
+    campaign, case = load_campaign(_files(base, text))
+    out = base / "out"
+    run_campaign(campaign, case, out, workers=2)
+    return out
+
+
+def test_a_wear_campaign_is_the_wear_iteration(worn: Path, tmp_path: Path) -> None:
+    """Sample i of the first design point is the wire after i/(n-1) of the passages, worn by
+    the runs before it: the same statistics as wear_iterations; sample 0 is the new wire."""
+    import numpy as np
+
+    from pantocat.campaign import point_case
+    from pantocat.variability.wear import seed000_wear_area, wear_iterations
+
+    text = CAMPAIGN.replace('kind = "installation"\nlevel = 2', WEAR).replace(
+        "samples = 4", "samples = 3")
+    campaign, case = load_campaign(_files(tmp_path, text))
+    rows = {(r["design_point"], r["sample"]): r for r in _rows(worn)}
+    assert all(r["error"] is None for r in rows.values()) and len(rows) == 8
+    assert [rows[("v250", i)]["passages"] for i in range(3)] == [0.0, 5e5, 1e6]
+    assert rows[("v250", 0)]["std_N"] == rows[("v250", NOMINAL)]["std_N"]
+    law = campaign.irregularity.wear_law
+    assert law is not None
+    first = point_case(case, campaign.design_points[0])
+    steps = wear_iterations(
+        first, lambda f: seed000_wear_area(f, 0.0, first.run.speed, law.k1, 0.0, 0.0, 1.0),
+        [0.0, 5e5, 1e6], nominal_area=150.0)
+    for i, step in enumerate(steps):
+        assert rows[("v250", i)]["std_N"] == pytest.approx(step.statistics.std_N, rel=1e-9)
+    # the states grow with the passages; the other design point runs on the same wires
+    state1, state2 = (np.load(worn / "wear" / f"state-{i:06d}.npy") for i in (1, 2))
+    np.testing.assert_allclose(state2, steps[2].area_loss, rtol=1e-9, atol=1e-12)
+    assert np.all(state2 >= state1) and state2.max() > 0.05
+    assert rows[("v280", 2)]["std_N"] != rows[("v280", 0)]["std_N"]
+    assert rows[("v280", 0)]["std_N"] == rows[("v280", NOMINAL)]["std_N"]
+
+
+def test_a_wear_campaign_resumes_its_chain(worn: Path, tmp_path: Path) -> None:
+    import shutil
+
+    text = CAMPAIGN.replace('kind = "installation"\nlevel = 2', WEAR).replace(
+        "samples = 4", "samples = 3")
+    campaign, case = load_campaign(_files(tmp_path, text))
+    out = tmp_path / "copy"
+    shutil.copytree(worn, out)
+    for name in ("v250-000002.parquet", "v250-000001.parquet", "v280-000001.parquet"):
+        (out / PARTS_DIR / name).unlink()
+    (out / "wear" / "state-000002.npy").unlink()
+    run_campaign(campaign, case, out, workers=1, resume=True)
+    assert {(r["design_point"], r["sample"]): r["std_N"] for r in _rows(out)} == {
+        (r["design_point"], r["sample"]): r["std_N"] for r in _rows(worn)}
+
+
+def test_a_wire_worn_through_stops_the_chain_and_the_campaign_goes_on(tmp_path: Path) -> None:
+    text = CAMPAIGN.replace('kind = "installation"\nlevel = 2',
+                            WEAR.replace("passages = 1e6", "passages = 1e9")).replace(
+        "samples = 4", "samples = 3")
+    path = _files(tmp_path, text)
+    out = tmp_path / "out"
+    assert main(["campaign", str(path), "-o", str(out), "--workers", "1", "--quiet"]) == 1
+    rows = {(r["design_point"], r["sample"]): r for r in _rows(out)}
+    assert len(rows) == 8
+    assert "worn through" in rows[("v250", 1)]["error"]
+    assert "wear chain failed before sample 2" in rows[("v250", 2)]["error"]
+    assert "wear chain failed before sample 2" in rows[("v280", 2)]["error"]
+    assert rows[("v280", 0)]["error"] is None
+
+
+def test_a_wear_campaign_refuses_an_overlap(tmp_path: Path) -> None:
+    from pantocat.errors import CaseError
+
+    text = CAMPAIGN.replace('kind = "installation"\nlevel = 2', WEAR).replace(
+        'case = "case.toml"', 'case = "en50318-overlap"')
+    with pytest.raises(CaseError, match=r"irregularity\.kind"):
+        load_campaign(_files(tmp_path, text))
+
+
+def test_the_report_gives_the_certification_numbers(finished: Path) -> None:
+    """Seed 000 §5: Fm - 3 sigma and sigma / Fm with their spread, the nominal values and the
+    mean-force limit curves at each design point's speed."""
+    rows = [r for r in _rows(finished) if r["design_point"] == "v280"]
+    samples = [r for r in rows if r["sample"] != NOMINAL]
+    nominal = next(r for r in rows if r["sample"] == NOMINAL)
+    entry = campaign_report(finished)["v280"]
+    minimum = [r["mean_N"] - 3 * r["std_N"] for r in samples]
+    assert entry["Fm_minus_3sigma_N"]["mean"] == pytest.approx(sum(minimum) / 4, rel=1e-12)
+    assert entry["Fm_minus_3sigma_N"]["min"] == pytest.approx(min(minimum), rel=1e-12)
+    assert entry["nominal"]["Fm_minus_3sigma_N"] == pytest.approx(
+        nominal["mean_N"] - 3 * nominal["std_N"], rel=1e-12)
+    assert entry["sigma_over_Fm"]["mean"] == pytest.approx(entry["M3"], rel=1e-12)
+    assert entry["speed_kmh"] == 280.0
+    assert entry["mean_force_limits_N"] == pytest.approx([0.00047 * 280**2 + 60,
+                                                          0.00097 * 280**2 + 70])
+    fm = [r["mean_N"] for r in samples]
+    low, high = entry["mean_force_limits_N"]
+    assert entry["within_limits"] == (all(low <= f <= high for f in fm) and min(minimum) > 0)

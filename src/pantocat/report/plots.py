@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -121,3 +122,63 @@ def plot_campaign(ratios: dict[str, dict[int, float]], nominal: dict[str, float 
         plt.close(fig)
         written.append(path)
     return written
+
+
+def plot_speed_sweep(report: dict[str, dict[str, Any]], limits: Any,
+                     directory: Path) -> Path | None:
+    """Virtual certification against speed (seed 000 §5, Fig 9-10): per design point of a
+    campaign report (:func:`pantocat.campaign.campaign_report`), Fm and Fm - 3 sigma with their
+    spread over the samples (bar: min to max, thick: 5 % to 95 %) and nominal values, beside the
+    mean-force limit curves ``limits`` (:class:`pantocat.campaign.MeanForceLimits`); below,
+    sigma / Fm the same way. Design points of one static force are joined. None (nothing
+    written) when the design points have fewer than two speeds."""
+    points = {name: e for name, e in report.items() if "Fm_N" in e}
+    speeds = sorted({e["speed_kmh"] for e in points.values()})
+    if len(speeds) < 2:
+        return None
+    directory.mkdir(parents=True, exist_ok=True)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 7), sharex=True,
+                                      constrained_layout=True)
+    v = np.linspace(min(speeds) * 0.95, max(speeds) * 1.05, 100)
+    low, high = np.array([limits.at(s) for s in v]).T
+    top.plot(v, low, color="0.3", ls="--", lw=1.0, label="Fm,min (limit curve)")
+    top.plot(v, high, color="0.3", ls="-.", lw=1.0, label="Fm,max (limit curve)")
+    top.axhline(0.0, color="0.6", lw=0.8)
+    forces = sorted({e["static_force_N"] for e in points.values()})
+    for k, force in enumerate(forces):
+        group = sorted((e for e in points.values() if e["static_force_N"] == force),
+                       key=lambda e: e["speed_kmh"])
+        x = np.array([e["speed_kmh"] for e in group])
+        colour = f"C{k}"
+        for key, marker, label in (("Fm_N", "o", "Fm"), ("Fm_minus_3sigma_N", "v",
+                                                          "Fm - 3 sigma")):
+            _spread_bars(top, x, [e[key] for e in group], colour, marker,
+                         f"{label}, static force {force:g} N")
+        _spread_bars(bottom, x, [e["sigma_over_Fm"] for e in group], colour, "s",
+                     f"static force {force:g} N")
+        for axis, key in ((top, "Fm_minus_3sigma_N"), (top, "Fm_N"),
+                          (bottom, "sigma_over_Fm")):
+            nominal = [(e["speed_kmh"], e["nominal"][key]) for e in group if "nominal" in e]
+            if nominal:
+                axis.plot(*zip(*nominal, strict=True), "x", color=colour, ms=7)
+    top.set_ylabel("force [N]")
+    top.set_title("campaign against speed (bars: min-max, thick: 5-95 %, x: nominal line)")
+    top.legend(fontsize=8, loc="best")
+    bottom.set_ylabel("sigma / Fm [-]")
+    bottom.set_xlabel("speed [km/h]")
+    bottom.legend(fontsize=8, loc="best")
+    path = directory / "speed_sweep.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def _spread_bars(axis: Any, x: np.ndarray, spreads: list[dict[str, float]], colour: str,
+                 marker: str, label: str) -> None:
+    """Mean markers joined by a line, min-max bars and thick 5-95 % bars."""
+    mean = np.array([s["mean"] for s in spreads])
+    axis.plot(x, mean, marker=marker, color=colour, lw=1.0, label=label)
+    axis.vlines(x, [s["min"] for s in spreads], [s["max"] for s in spreads], color=colour,
+                lw=1.0)
+    axis.vlines(x, [s["p05"] for s in spreads], [s["p95"] for s in spreads], color=colour,
+                lw=4.0, alpha=0.6)

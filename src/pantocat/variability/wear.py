@@ -179,6 +179,49 @@ def smooth_profile(profile: NDArray[np.float64], node_x: NDArray[np.float64],
     return np.asarray(np.clip(smooth, 0.0, None), dtype=np.float64)  # round-off of the sums
 
 
+def run_on_worn_wire(case: Case, area_loss: NDArray[np.float64] | None,
+                     nominal_area: float) -> xr.Dataset:
+    """Run ``case`` on its contact wire worn by ``area_loss`` [mm²] per element (None or zeros:
+    the new wire): each element keeps the section fraction a = 1 - loss / nominal_area (mass
+    a m, bending a² EI; the tension and the static configuration stay the new wire's) and its
+    contact point rises by the wear depth (a contact-wire height offset, seed 000 eq 3.2)."""
+    from pantocat.dynamics.simulate import integrate, prepare, prepare_shared, to_dataset
+
+    if not nominal_area > 0:
+        raise ValueError("nominal_area must be > 0 mm²")
+    if area_loss is None or not np.any(area_loss):
+        prepared = prepare(case)
+    else:
+        loss = np.asarray(area_loss, dtype=float)
+        section = 1.0 - loss / nominal_area
+        if np.any(section < MIN_SECTION):
+            raise ValueError(f"the wire is worn through (less than {MIN_SECTION:.0%} of its "
+                             "section left): fewer passages or a milder wear law")
+        shared = prepare_shared(case, contact_wire_section=section)
+        node_x = shared.system.mesh.node_x
+        if loss.shape != (node_x.size - 1,):
+            raise ValueError(f"area_loss needs one value per contact-wire element "
+                             f"({node_x.size - 1}), got shape {loss.shape}")
+        centre = 0.5 * (node_x[:-1] + node_x[1:])
+        prepared = prepare(case, shared=shared,
+                           contact_wire_offset=(centre, wear_depth(loss, nominal_area) * 1e-3))
+    rec, wall = integrate(prepared)
+    return to_dataset(prepared, rec, wall)
+
+
+def passage_wear(result: xr.Dataset, law: WearLaw,
+                 smoothing_length: float) -> NDArray[np.float64]:
+    """Section [mm²] one passage removes from each element (:func:`wear_profile`), averaged
+    over ``smoothing_length`` [m] (:func:`smooth_profile`; why, see :func:`wear_iterations`)."""
+    return smooth_profile(wear_profile(result, law), np.asarray(result["node_x"].values),
+                          smoothing_length)
+
+
+def default_smoothing_length(case: Case) -> float:
+    """v / f_c [m]: the wavelength of the statistics' cut-off at the run's speed."""
+    return case.run.speed / case.statistics.filter_cutoff
+
+
 def wear_iterations(case: Case, law: WearLaw, passages: Sequence[float],
                     nominal_area: float, smoothing_length: float | None = None
                     ) -> list[WearStep]:
@@ -186,9 +229,8 @@ def wear_iterations(case: Case, law: WearLaw, passages: Sequence[float],
     the contact force after each step (seed 000 §3.2).
 
     The profile of each run, times the passages until the next step, adds to the section lost;
-    each element keeps a section fraction (mass a m, bending a² EI) and its contact point rises
-    by the wear depth (a contact-wire height offset, eq 3.2). The static configuration (dropper
-    lengths and forces) stays the new wire's. ``nominal_area``: the new wire's section [mm²].
+    each run is on the wire worn so far (:func:`run_on_worn_wire`). ``nominal_area``: the new
+    wire's section [mm²].
 
     The profile is averaged over ``smoothing_length`` [m] (default: the wavelength of the
     statistics' cut-off at the run's speed, v / f_c, 4.2 m at 300 km/h and 20 Hz). Why: the
@@ -199,44 +241,28 @@ def wear_iterations(case: Case, law: WearLaw, passages: Sequence[float],
     force falls where the wear is highest, the mechanism of seed 000 §4.2; whether the
     section's sigma falls too (seed 000's S2) depends on the smoothing length and the law.
     """
-    from pantocat.dynamics.simulate import integrate, prepare, prepare_shared, to_dataset
-
     counts = np.asarray(passages, dtype=float)
     if counts.ndim != 1 or counts.size < 1 or counts[0] != 0.0 or np.any(np.diff(counts) <= 0):
         raise ValueError("passages must start at 0 and increase")
     if not nominal_area > 0:
         raise ValueError("nominal_area must be > 0 mm²")
+    length = default_smoothing_length(case) if smoothing_length is None else smoothing_length
     steps: list[WearStep] = []
     loss: NDArray[np.float64] | None = None
     profile: NDArray[np.float64] | None = None
     for j, count in enumerate(counts):
-        if j == 0:
-            shared = prepare_shared(case)
-            prepared = prepare(case, shared=shared)
-            n_el = prepared.system.mesh.n_nodes - 1
-            loss = np.zeros(n_el)
-        else:
-            assert loss is not None and profile is not None
+        if loss is not None and profile is not None:
             loss = loss + profile * (count - counts[j - 1])
             if np.any(1.0 - loss / nominal_area < MIN_SECTION):
                 raise ValueError(f"the wire wears through (less than {MIN_SECTION:.0%} of its "
                                  f"section left) before {count:g} passages: fewer passages or "
                                  "a milder wear law")
-            section = 1.0 - loss / nominal_area
-            depth = wear_depth(loss, nominal_area) * 1e-3
-            node_x = prepared.system.mesh.node_x
-            centre = 0.5 * (node_x[:-1] + node_x[1:])
-            shared = prepare_shared(case, contact_wire_section=section)
-            prepared = prepare(case, shared=shared, contact_wire_offset=(centre, depth))
-        rec, wall = integrate(prepared)
-        result = to_dataset(prepared, rec, wall)
-        if smoothing_length is None:
-            smoothing_length = case.run.speed / case.statistics.filter_cutoff
-        profile = smooth_profile(wear_profile(result, law), prepared.system.mesh.node_x,
-                                 smoothing_length)
-        section_now = 1.0 - loss / nominal_area
+        result = run_on_worn_wire(case, loss, nominal_area)
+        if loss is None:
+            loss = np.zeros(result["node_x"].size - 1)
+        profile = passage_wear(result, law, length)
         steps.append(WearStep(
-            passages=float(count), area_loss=loss.copy(), section=section_now,
+            passages=float(count), area_loss=loss.copy(), section=1.0 - loss / nominal_area,
             depth=wear_depth(loss, nominal_area) * 1e-3,
             element_force=wear_profile(result, lambda f: f),
             statistics=contact_force_statistics(result, case.statistics)))
