@@ -212,9 +212,12 @@ class MeanForceLimits(FrozenModel):
     curves of your system here."""
 
     minimum: tuple[float, float] = quantity((0.00047, 60.0), unit="N·h²/km², N",
-                                            description="(a, b) of the lower curve.")
+                                            description="(a, b) of the lower curve. Default: the AC "
+                                            "curve of EN 50367 / TSI as commonly quoted, not "
+                                            "checked against the standard's text.")
     maximum: tuple[float, float] = quantity((0.00097, 70.0), unit="N·h²/km², N",
-                                            description="(a, b) of the upper curve.")
+                                            description="(a, b) of the upper curve. Default: as "
+                                            "for minimum.")
 
     def at(self, speed_kmh: float) -> tuple[float, float]:
         """(Fm,min, Fm,max) [N] at ``speed_kmh``."""
@@ -223,7 +226,8 @@ class MeanForceLimits(FrozenModel):
 
 
 class Campaign(FrozenModel):
-    """A validated campaign file (see the module docstring)."""
+    """A campaign: the base case, what varies, the design points, the number of samples per
+    design point and the root seed (sample i of every design point gets SeedSequence child i)."""
 
     schema_version: int = quantity(1, unit="-", description="Campaign-file schema.", strict=True)
     case: str = quantity(unit="-", description="Catalog case or case file of the base case.")

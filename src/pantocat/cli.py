@@ -165,7 +165,72 @@ def _parser() -> argparse.ArgumentParser:
     report.add_argument("directory", type=Path, help="campaign directory")
     _common(report)
     report.set_defaults(handler=_cmd_campaign_report)
+    _analyze_parser(sub)
     return parser
+
+
+def _analyze_parser(sub: Any) -> None:
+    analyze = sub.add_parser(
+        "analyze", help="compare runs, campaigns and measurements (filters, spectra, FBA, "
+        "coherence, along the line)",
+        description="Analyses of seed 000, 001 and 003. A SOURCE is a run directory "
+        "(result.nc), a campaign directory (signals.zarr; DIR:POINT for a design point) or a "
+        "measured .csv / .parquet file (--columns maps its columns). Each writes "
+        "OUTDIR/<analysis>.json and a figure (PNG, or SVG with --svg).")
+    kinds = analyze.add_subparsers(dest="analysis", required=True, metavar="ANALYSIS")
+
+    def common(p: argparse.ArgumentParser, measured: bool = True) -> None:
+        p.add_argument("-o", "--output", required=True, type=Path, help="output directory")
+        p.add_argument("--svg", action="store_true", help="figures as SVG instead of PNG")
+        if measured:
+            p.add_argument("--columns", default=None, metavar="NAME=COLUMN,...",
+                           help="measured files: pantocat name = file column "
+                           "(position, time, contact_force, height, stagger, speed)")
+            p.add_argument("--scale", default=None, metavar="NAME=FACTOR,...",
+                           help="measured files: factor to SI per column (position=1000 for km)")
+            p.add_argument("--speed", type=float, default=None,
+                           help="measured files recorded in time: constant speed [km/h]")
+        _common(p)
+
+    sweep = kinds.add_parser("cutoff-sweep", help="statistics against the low-pass cut-off "
+                             "(seed 001 Fig 11-12)")
+    sweep.add_argument("run", type=Path, help="run directory")
+    sweep.add_argument("--cutoffs", default="10:100:5", metavar="FROM:TO:STEP",
+                       help="cut-offs [Hz] (10:100:5)")
+    sweep.add_argument("--reference", type=float, default=20.0,
+                       help="cut-off the changes are relative to [Hz] (20)")
+    common(sweep, measured=False)
+    sweep.set_defaults(handler=_cmd_analyze)
+
+    spectrum = kinds.add_parser("spectrum", help="PSD along the line and the spectrum of "
+                                "differences (seed 000 Fig 7)")
+    spectrum.add_argument("sources", nargs="+", help="sources")
+    spectrum.add_argument("--nominal", default=None, help="source of the nominal run")
+    spectrum.add_argument("--segment", type=float, default=None,
+                          help="Welch segment [m] (default: four spans)")
+    common(spectrum)
+    spectrum.set_defaults(handler=_cmd_analyze)
+
+    for name, text in (("fba", "frequency band analysis (seed 000 Fig 8, left)"),
+                       ("coherence", "coherence between simulations and measurements (seed "
+                        "000 eq 4.1-4.3, Fig 8 right, Table 2)")):
+        p = kinds.add_parser(name, help=text)
+        p.add_argument("--simulations", nargs="+", required=True, help="simulation sources")
+        p.add_argument("--measurements", nargs="+", required=True, help="measured sources")
+        if name == "fba":
+            p.add_argument("--harmonics", type=int, default=6,
+                           help="span harmonics with a band each (6)")
+        common(p)
+        p.set_defaults(handler=_cmd_analyze)
+
+    along = kinds.add_parser("along-line", help="local sigma/Fm (seed 000 Fig 14) and "
+                             "autocorrelation against the lag (seed 003 Fig 12)")
+    along.add_argument("source", help="source (a set's first member is used)")
+    along.add_argument("--window", type=float, default=200.0,
+                       help="half window of the local sigma/Fm [m] (200)")
+    along.add_argument("--max-lag", type=float, default=200.0, help="largest lag [m] (200)")
+    common(along)
+    along.set_defaults(handler=_cmd_analyze)
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
@@ -411,6 +476,123 @@ def _cmd_campaign_report(args: argparse.Namespace) -> int:
         for path in figures:
             print(f"figure: {path}")
     return 0
+
+
+def _pairs(text: str | None, option: str, number: bool) -> dict[str, Any]:
+    """``a=b,c=d`` of an option, as a dict (values as floats with ``number``)."""
+    out: dict[str, Any] = {}
+    for item in (text or "").split(","):
+        if not item.strip():
+            continue
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip() or not value.strip():
+            raise CaseError(option, item, "NAME=VALUE pairs separated by commas")
+        try:
+            out[key.strip()] = float(value) if number else value.strip()
+        except ValueError:
+            raise CaseError(option, item, "a number after '='") from None
+    return out
+
+
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from pantocat import analysis
+    from pantocat.report import analysis_plots as plots
+
+    suffix = ".svg" if args.svg else ".png"
+    output: Path = args.output
+    kind = args.analysis
+    extra: dict[str, Any] = {}
+    if kind != "cutoff-sweep":
+        columns = _pairs(args.columns, "--columns", number=False)
+        scale = _pairs(args.scale, "--scale", number=True)
+        speed = None if args.speed is None else args.speed / 3.6
+
+        def load(source: str) -> analysis.SignalSet:
+            return analysis.load_source(source, columns, scale, speed)
+    if kind == "cutoff-sweep":
+        try:
+            lo, hi, step = (float(v) for v in args.cutoffs.split(":"))
+        except ValueError:
+            raise CaseError("--cutoffs", args.cutoffs, "FROM:TO:STEP in Hz") from None
+        if not (0 < lo <= hi and step > 0):
+            raise CaseError("--cutoffs", args.cutoffs, "0 < FROM <= TO and STEP > 0")
+        cutoffs = list(np.arange(lo, hi + 0.5 * step, step))
+        data = analysis.cutoff_sweep_analysis(args.run, cutoffs, args.reference)
+        figure = plots.plot_cutoff_sweep
+    elif kind == "spectrum":
+        nominal = None if args.nominal is None else load(args.nominal)
+        data = analysis.spectrum_analysis([load(s) for s in args.sources], nominal,
+                                          segment_m=args.segment)
+        figure = plots.plot_spectra
+    elif kind == "fba":
+        if args.harmonics < 1:
+            raise CaseError("--harmonics", args.harmonics, ">= 1")
+        data = analysis.band_analysis([load(s) for s in args.simulations],
+                                      [load(s) for s in args.measurements], args.harmonics)
+        figure = plots.plot_bands
+    elif kind == "coherence":
+        data = analysis.coherence_analysis([load(s) for s in args.simulations],
+                                           [load(s) for s in args.measurements])
+        figure = plots.plot_coherence
+    else:
+        if not args.window > 0 or not args.max_lag > 0:
+            raise CaseError("--window/--max-lag", [args.window, args.max_lag], "> 0 m")
+        source = load(args.source)
+        data = analysis.along_line_analysis(source, args.window, args.max_lag)
+        if source.supports is not None:
+            extra["span"] = float(np.median(np.diff(source.supports)))
+        figure = plots.plot_along_line
+    output.mkdir(parents=True, exist_ok=True)
+    name = kind.replace("-", "_")
+    analysis.write_json(data, output / f"{name}.json")
+    path = figure(data, output / f"{name}{suffix}", **extra)
+    if args.json:
+        print(json.dumps(_analysis_summary(kind, data), indent=2))
+    else:
+        for line in _analysis_lines(kind, data):
+            print(line)
+        print(f"written: {output / f'{name}.json'}, {path}")
+    return 0
+
+
+def _analysis_summary(kind: str, data: dict[str, Any]) -> dict[str, Any]:
+    """The printed numbers of an analysis (the full arrays are in the JSON file)."""
+    import numpy as np
+
+    if kind == "cutoff-sweep":
+        return {k: data[k] for k in ("cutoff", "mean", "std", "min", "max", "relative_std",
+                                     "relative_max", "relative_min")}
+    if kind == "coherence":
+        return {"mean_coherence": data["mean_coherence"], "band_Hz": data["band_Hz"]}
+    if kind == "fba":
+        return {k: {"centre": v["centre"], "min": v["min"], "max": v["max"]}
+                for k, v in data.items() if k in ("simulations", "measurements")}
+    if kind == "spectrum":
+        return {"median_span_m": data["median_span_m"], "sets": list(data["sets"])}
+    sigma = np.asarray(data["local_sigma_over_mean"], dtype=float)
+    return {"local_sigma_over_mean_max": float(np.nanmax(sigma)),
+            "local_sigma_over_mean_min": float(np.nanmin(sigma))}
+
+
+def _analysis_lines(kind: str, data: dict[str, Any]) -> list[str]:
+    if kind == "cutoff-sweep":
+        lines = [f"{'cut-off Hz':>10} {'mean N':>8} {'sigma N':>8} {'min N':>8} {'max N':>8} "
+                 f"{'d sigma':>8} {'d max':>8} {'d min':>8}"]
+        for k, f in enumerate(data["cutoff"]):
+            lines.append(f"{f:10.1f} {data['mean'][k]:8.2f} {data['std'][k]:8.2f} "
+                         f"{data['min'][k]:8.2f} {data['max'][k]:8.2f} "
+                         f"{100 * data['relative_std'][k]:+7.1f}% "
+                         f"{100 * data['relative_max'][k]:+7.1f}% "
+                         f"{100 * data['relative_min'][k]:+7.1f}%")
+        return lines
+    if kind == "coherence":
+        lo, hi = data["band_Hz"]
+        return [f"mean coherence {lo:g}-{hi:g} Hz, {name}: {100 * v:.1f} %"
+                for name, v in data["mean_coherence"].items()]
+    summary = _analysis_summary(kind, data)
+    return [f"{k}: {v}" for k, v in summary.items()]
 
 
 def _print_campaign(report: dict[str, dict[str, Any]], as_json: bool) -> None:

@@ -62,3 +62,60 @@ def lowpass(signal: ArrayLike, fs: float, cutoff: float = 20.0, order: int = 5,
     if zero_phase:
         return scipy.signal.sosfiltfilt(sos, data, axis=axis)
     return scipy.signal.sosfilt(sos, data, axis=axis)
+
+
+def moving_average(signal: ArrayLike, points: int = 20, axis: int = -1) -> NDArray[np.float64]:
+    """Centred moving average of ``points`` samples along ``axis`` (seed 000 §2.1: measured
+    heights every 0.2 m are smoothed over 20 points, a 4 m, 0.25 1/m low-pass).
+
+    The ends are averaged over the samples there are (the window shrinks), so the output has
+    the input's shape and no invented edge values. For an even ``points`` the window spans
+    ``points // 2`` samples before and ``points // 2 - 1`` after each sample."""
+    data = np.asarray(signal, dtype=float)
+    if points < 1:
+        raise ValueError(f"points must be >= 1, got {points}")
+    if data.shape[axis] < 1:
+        raise ValueError("the signal is empty")
+    moved = np.moveaxis(data, axis, -1)
+    n = moved.shape[-1]
+    cumulative = np.concatenate([np.zeros((*moved.shape[:-1], 1)), np.cumsum(moved, axis=-1)],
+                                axis=-1)
+    index = np.arange(n)
+    lo = np.clip(index - points // 2, 0, n)
+    hi = np.clip(index - points // 2 + points, 0, n)
+    average = (cumulative[..., hi] - cumulative[..., lo]) / (hi - lo)
+    return np.moveaxis(average, -1, axis)
+
+
+def cutoff_sweep(signal: ArrayLike, fs: float, cutoffs: ArrayLike, order: int = 5,
+                 zero_phase: bool = True, reference: float = 20.0,
+                 mask: ArrayLike | None = None) -> dict[str, NDArray[np.float64]]:
+    """Statistics of a contact force low-passed at each cut-off (seed 001 §4.3.2, Fig 11-12).
+
+    ``signal`` [N] sampled at ``fs`` [Hz] is filtered whole (:func:`lowpass`, ``order``,
+    ``zero_phase``) at every cut-off in ``cutoffs`` [Hz]; the statistics are over the samples
+    where ``mask`` is true (default all: give the evaluated section). Returns ``cutoff`` [Hz],
+    ``mean``, ``std``, ``min``, ``max`` [N] per cut-off, and ``relative_mean`` ...
+    ``relative_max``: the change from the values at ``reference`` Hz (filtered the same way,
+    seed 001 Fig 12's 0 %), as fractions (0.11 = +11 %)."""
+    data = np.asarray(signal, dtype=float)
+    if data.ndim != 1:
+        raise ValueError("the signal must be 1-D")
+    selected = np.ones(data.size, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+    if selected.shape != data.shape or not selected.any():
+        raise ValueError("mask must have the signal's shape and select at least one sample")
+    values = np.asarray(cutoffs, dtype=float)
+    if values.ndim != 1 or values.size < 1:
+        raise ValueError("cutoffs must be a 1-D array of frequencies")
+
+    def statistics(cutoff: float) -> tuple[float, float, float, float]:
+        part = lowpass(data, fs, cutoff, order, zero_phase)[selected]
+        return float(part.mean()), float(part.std()), float(part.min()), float(part.max())
+
+    table = np.array([statistics(c) for c in values])
+    base = np.array(statistics(reference))
+    out: dict[str, NDArray[np.float64]] = {"cutoff": values}
+    for k, name in enumerate(("mean", "std", "min", "max")):
+        out[name] = table[:, k]
+        out[f"relative_{name}"] = table[:, k] / base[k] - 1.0
+    return out

@@ -39,6 +39,52 @@ def power_spectral_density(signal: ArrayLike, fs: float, segment_s: float = DEFA
     return frequency, psd
 
 
+DEFAULT_SEGMENT_M = 200.0
+"""Default Welch segment length in space [m]: 0.005 1/m resolution, a few spans."""
+
+
+def spatial_power_spectral_density(signal: ArrayLike, spacing: float,
+                                   segment_m: float = DEFAULT_SEGMENT_M, axis: int = -1
+                                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """One-sided PSD of ``signal`` sampled every ``spacing`` [m] along the line:
+    ``(spatial frequency [1/m], psd [unit²·m])``, Welch as :func:`power_spectral_density` with
+    segments of ``segment_m`` metres. At a constant speed v, f [Hz] = v f_x and
+    PSD_t = PSD_x / v."""
+    if not spacing > 0:
+        raise ValueError(f"the spacing must be > 0 m, got {spacing}")
+    return power_spectral_density(signal, 1.0 / spacing, segment_m, axis)
+
+
+def difference_spectrum(signals: ArrayLike, nominal: ArrayLike, fs: float,
+                        segment: float = DEFAULT_SEGMENT_S
+                        ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Seed 000 §4.1, Fig 7: the mean over a set of the PSDs of each signal's difference from
+    the nominal signal, ``(frequency, psd)``.
+
+    ``signals`` is one signal (n,) or a set (l, n), ``nominal`` (n,), on the same grid (time,
+    ``fs`` [Hz], ``segment`` [s]; or space, ``fs`` = 1 / spacing [1/m], ``segment`` [m]).
+    Seed 000 writes both "the difference between two contact force spectra" and "spectra of
+    contact force differences" (its Fig 7); the latter is taken, as it is defined whatever the
+    phase: it is zero only where the signals are equal and shows at which frequencies they
+    differ."""
+    data = np.atleast_2d(np.asarray(signals, dtype=float))
+    reference = np.asarray(nominal, dtype=float)
+    if data.ndim != 2 or reference.ndim != 1 or data.shape[1] != reference.size:
+        raise ValueError("signals must be (n,) or (l, n) and nominal (n,) on the same grid")
+    frequency, psd = power_spectral_density(data - reference, fs, segment, axis=-1)
+    return frequency, psd.mean(axis=0)
+
+
+def span_harmonics(span_length: float, count: int, speed: float | None = None
+                   ) -> NDArray[np.float64]:
+    """The first ``count`` harmonics k / L of the span frequency [1/m], or k v / L [Hz] at
+    ``speed`` v [m/s] (the lines seed 000 marks on its spectra)."""
+    if not span_length > 0 or count < 1:
+        raise ValueError("span_length must be > 0 m and count >= 1")
+    base = 1.0 / span_length if speed is None else speed / span_length
+    return base * np.arange(1, count + 1, dtype=np.float64)
+
+
 def sensor_spectra(result: xr.Dataset, segment_s: float = DEFAULT_SEGMENT_S) -> xr.Dataset:
     """PSDs of the displacement and acceleration of every virtual sensor of a result.
 

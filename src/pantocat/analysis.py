@@ -1,0 +1,339 @@
+"""The comparisons engineers make between runs, sets of runs and measurements (issue 6).
+
+Seeds 000, 001 and 003 judge simulations by more than sigma / Fm: the statistics against the
+filter's cut-off (seed 001 Fig 11-12), spectra and the spectrum of differences from the nominal
+line (seed 000 Fig 7), frequency band analysis and coherence between sets of simulations and
+measurements (seed 000 §4.1, Fig 8, Table 2), local sigma / Fm along the line (seed 000 Fig 14)
+and autocorrelation against the lag in metres (seed 003 Fig 11-12). The numerics are in
+:mod:`pantocat.signals` (``filters``, ``spectra``, ``bands``, ``coherence``, ``along_line``);
+this module loads the signals, puts sets onto one grid along the line and assembles each
+analysis's numbers (JSON-ready) and figures, for ``pantocat analyze``.
+
+A source is
+
+- a run directory (``result.nc``): one simulation, the leading pantograph's contact force;
+- a campaign directory (``signals.zarr``), ``DIR`` or ``DIR:POINT`` for a design point other
+  than the first: its samples as a set, with its nominal run;
+- a measured file (``.csv`` / ``.parquet``, :func:`pantocat.io.measured.read_measured`).
+
+Signals are compared on positions along the line [m], so spectra of sets are in 1/m; with the
+speed they are also given in Hz (f = v f_x).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pantocat.errors import CaseError
+
+COHERENCE_BAND_HZ = (0.0, 20.0)
+"""Band of seed 000's scalar coherence (Table 2)."""
+
+
+@dataclass(frozen=True)
+class SignalSet:
+    """Contact-force signals of one source along the line.
+
+    Attributes
+    ----------
+    label
+        Name for tables and legends.
+    kind
+        ``"simulation"`` or ``"measurement"``.
+    position
+        Positions [m] (n,), increasing, evenly spaced for simulations.
+    force
+        Contact force [N], (members, n).
+    speed
+        Train speed [m/s] (None if unknown).
+    supports
+        Support (post) positions [m] of the line, if known.
+    nominal
+        The nominal run's force (n,) for a campaign, else None.
+    """
+
+    label: str
+    kind: str
+    position: NDArray[np.float64]
+    force: NDArray[np.float64]
+    speed: float | None
+    supports: NDArray[np.float64] | None = None
+    nominal: NDArray[np.float64] | None = None
+
+    @property
+    def spacing(self) -> float:
+        """Median sample spacing [m]."""
+        return float(np.median(np.diff(self.position)))
+
+
+def load_source(source: str | Path, columns: Mapping[str, str] | None = None,
+                scale: Mapping[str, float] | None = None, speed: float | None = None
+                ) -> SignalSet:
+    """Load a source (see the module docstring); ``columns``, ``scale``, ``speed`` are for
+    measured files (:func:`pantocat.io.measured.read_measured`)."""
+    text = str(source)
+    point = None
+    path = Path(text)
+    if not path.exists() and ":" in text:
+        head, point = text.rsplit(":", 1)
+        path = Path(head)
+    if path.is_dir() and (path / "result.nc").is_file():
+        return _run_source(path)
+    if path.is_dir() and (path / "signals.zarr").is_dir():
+        return _campaign_source(path, point)
+    if path.is_file() and path.suffix.lower() in (".csv", ".parquet", ".pq"):
+        from pantocat.io.measured import read_measured
+
+        measured = read_measured(path, columns, scale, speed)
+        v = (float(np.median(measured["speed"].values)) if "speed" in measured else speed)
+        return SignalSet(path.stem, "measurement", measured["position"].values,
+                         measured["contact_force"].values[None, :], v)
+    raise CaseError("source", text, "a run directory (result.nc), a campaign directory "
+                    "(signals.zarr, optionally DIR:POINT) or a .csv / .parquet measurement")
+
+
+def _run_source(path: Path) -> SignalSet:
+    from pantocat.io.results import read_dataset
+
+    result = read_dataset(path)
+    position = result["position"].values
+    time = result["time"].values
+    speed = float(np.median(np.diff(position) / np.diff(time)))
+    return SignalSet(path.name, "simulation", position, result["contact_force"].values[None, :],
+                     speed, np.asarray(result["support_position"].values, dtype=float))
+
+
+def _campaign_source(path: Path, point: str | None) -> SignalSet:
+    from pantocat.campaign import _stored_campaign, load_signals, point_case
+
+    campaign, base = _stored_campaign(path)
+    names = [p.name for p in campaign.design_points]
+    name = point or names[0]
+    if name not in names:
+        raise CaseError("source", f"{path}:{name}", f"a design point of the campaign ({names})")
+    case = point_case(base, next(p for p in campaign.design_points if p.name == name))
+    signals = load_signals(path, name)
+    force = np.asarray(signals["contact_force"].values, dtype=float)
+    done = ~np.isnan(force).any(axis=1)
+    if not done.any():
+        raise CaseError("source", f"{path}:{name}", "a design point with finished samples")
+    nominal = np.asarray(signals["nominal_contact_force"].values, dtype=float)
+    return SignalSet(f"{path.name}:{name}", "simulation",
+                     np.asarray(signals["position"].values, dtype=float), force[done],
+                     case.run.speed, np.asarray(case.catenary.support_positions),
+                     None if np.isnan(nominal).any() else nominal)
+
+
+def common_grid(sets: Sequence[SignalSet], spacing: float | None = None,
+                section: tuple[float, float] | None = None) -> NDArray[np.float64]:
+    """Positions [m] every ``spacing`` (default: the coarsest of the sets) over the range all
+    sets cover, within ``section`` if given."""
+    lo = max(s.position[0] for s in sets)
+    hi = min(s.position[-1] for s in sets)
+    if section is not None:
+        lo, hi = max(lo, section[0]), min(hi, section[1])
+    step = spacing if spacing is not None else max(s.spacing for s in sets)
+    if not step > 0 or hi - lo < 2 * step:
+        raise CaseError("section", [lo, hi], "a stretch of line that every source covers, "
+                        "longer than two samples")
+    return lo + step * np.arange(int(np.floor((hi - lo) / step + 1e-9)) + 1)
+
+
+def on_grid(signal_set: SignalSet, grid: NDArray[np.float64]) -> SignalSet:
+    """The set linearly interpolated onto ``grid``."""
+    def interp(y: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.interp(grid, signal_set.position, y)
+
+    nominal = None if signal_set.nominal is None else interp(signal_set.nominal)
+    return replace(signal_set, position=grid,
+                   force=np.array([interp(f) for f in signal_set.force]), nominal=nominal)
+
+
+def median_span(sets: Sequence[SignalSet]) -> float:
+    """Median span length [m] of the first set that knows its supports."""
+    for s in sets:
+        if s.supports is not None and s.supports.size >= 2:
+            return float(np.median(np.diff(s.supports)))
+    raise CaseError("source", [s.label for s in sets], "at least one simulation (it gives the "
+                    "supports and spans)")
+
+
+def supports_of(sets: Sequence[SignalSet]) -> NDArray[np.float64]:
+    for s in sets:
+        if s.supports is not None:
+            return s.supports
+    raise CaseError("source", [s.label for s in sets], "at least one simulation (it gives the "
+                    "posts)")
+
+
+def speed_of(sets: Sequence[SignalSet]) -> float | None:
+    speeds = [s.speed for s in sets if s.speed is not None]
+    return float(np.median(speeds)) if speeds else None
+
+
+# ---- the analyses --------------------------------------------------------------------------
+
+
+def cutoff_sweep_analysis(run: str | Path, cutoffs: Sequence[float], reference: float = 20.0
+                          ) -> dict[str, Any]:
+    """Seed 001 Fig 11-12 on a run: the contact force over its statistics section, filtered
+    like the standard statistics (order, zero phase) at each cut-off."""
+    import tomllib
+
+    from pantocat.io.case_file import case_from_dict
+    from pantocat.io.results import read_dataset
+    from pantocat.signals.filters import cutoff_sweep
+
+    result = read_dataset(Path(run))
+    case = case_from_dict(tomllib.loads(result.attrs["case_toml"]))
+    settings = case.statistics
+    time = result["time"].values
+    position = result["position"].values
+    fs = 1.0 / float(np.median(np.diff(time)))
+    mask = (position >= settings.section[0]) & (position <= settings.section[1])
+    sweep = cutoff_sweep(result["contact_force"].values, fs, cutoffs, settings.filter_order,
+                         settings.filter_zero_phase, reference, mask)
+    return {"source": str(run), "reference_Hz": reference, "filter_order": settings.filter_order,
+            "zero_phase": settings.filter_zero_phase, "section_m": list(settings.section),
+            **{k: v.tolist() for k, v in sweep.items()}}
+
+
+def spectrum_analysis(sets: Sequence[SignalSet], nominal: SignalSet | None = None,
+                      harmonics: int = 8, segment_m: float | None = None) -> dict[str, Any]:
+    """PSD of every set along the line (mean over its members) in 1/m, and, against
+    ``nominal`` (or a campaign's own nominal run), the spectrum of differences (seed 000 Fig 7);
+    with the span harmonics."""
+    from pantocat.signals.spectra import difference_spectrum, spatial_power_spectral_density
+
+    everything = [*sets, *([nominal] if nominal is not None else [])]
+    grid = common_grid(everything)
+    span = median_span(everything)
+    segment = segment_m if segment_m is not None else min(4 * span, grid[-1] - grid[0])
+    spacing = float(grid[1] - grid[0])
+    out: dict[str, Any] = {"spacing_m": spacing, "segment_m": segment, "median_span_m": span,
+                           "span_harmonics_per_m": (np.arange(1, harmonics + 1) / span).tolist(),
+                           "speed_m_s": speed_of(everything), "sets": {}}
+    reference = None if nominal is None else on_grid(nominal, grid).force[0]
+    for s in sets:
+        g = on_grid(s, grid)
+        f, psd = spatial_power_spectral_density(g.force, spacing, segment, axis=-1)
+        entry: dict[str, Any] = {"kind": s.kind, "members": int(g.force.shape[0]),
+                                 "frequency_per_m": f.tolist(),
+                                 "psd_N2_m": psd.mean(axis=0).tolist()}
+        base = reference if reference is not None else g.nominal
+        if base is not None:
+            _, diff = difference_spectrum(g.force, base, 1.0 / spacing, segment)
+            entry["difference_psd_N2_m"] = diff.tolist()
+        out["sets"][s.label] = entry
+    return out
+
+
+def band_analysis(simulations: Sequence[SignalSet], measurements: Sequence[SignalSet],
+                  harmonics: int = 6) -> dict[str, Any]:
+    """Seed 000 Fig 8 (left): band energies about the span harmonics, their range over the
+    simulations and over the measurements, and the nominal run's."""
+    from pantocat.signals.bands import band_energy, band_energy_range
+
+    everything = [*simulations, *measurements]
+    grid = common_grid(everything)
+    span = median_span(everything)
+    fs = 1.0 / float(grid[1] - grid[0])
+    out: dict[str, Any] = {"median_span_m": span, "speed_m_s": speed_of(everything),
+                           "harmonics": harmonics}
+    for name, group in (("simulations", simulations), ("measurements", measurements)):
+        if not group:
+            continue
+        members = np.concatenate([on_grid(s, grid).force for s in group])
+        r = band_energy_range(members, fs, 1.0 / span, harmonics)
+        out[name] = {"members": int(members.shape[0]),
+                     **{k: v.tolist() for k, v in r.items() if k != "energy"},
+                     "variance": members.var(axis=1).tolist()}
+    nominal = next((on_grid(s, grid).nominal for s in simulations if s.nominal is not None),
+                   None)
+    if nominal is not None:
+        out["nominal"] = band_energy(nominal, fs, 1.0 / span, harmonics)[1].tolist()
+    return out
+
+
+def coherence_analysis(simulations: Sequence[SignalSet], measurements: Sequence[SignalSet],
+                       band_hz: tuple[float, float] = COHERENCE_BAND_HZ) -> dict[str, Any]:
+    """Seed 000 Fig 8 (right) and Table 2: coherence over segments of one median span centred
+    on the posts, between the sets (simulations / measurements, measurements / measurements,
+    simulations / simulations, nominal / measurements), and the mean over ``band_hz``."""
+    from pantocat.signals.coherence import mean_coherence, post_segments, set_coherence
+
+    everything = [*simulations, *measurements]
+    grid = common_grid(everything)
+    spacing = float(grid[1] - grid[0])
+    span = median_span(everything)
+    posts = supports_of(everything)
+    speed = speed_of(everything)
+    if speed is None:
+        raise CaseError("speed", None, "a speed (from a simulation or a measured speed column) "
+                        "to express the coherence in Hz")
+
+    def segments(groups: Sequence[SignalSet]) -> NDArray[np.float64]:
+        members = np.concatenate([on_grid(s, grid).force for s in groups])
+        return np.array([post_segments(m, grid, posts, span, spacing) for m in members])
+
+    sims = segments(simulations)
+    meas = segments(measurements)
+    fs_hz = speed / spacing  # samples per second at the train's speed
+    curves: dict[str, NDArray[np.float64]] = {}
+    frequency, curves["simulations/measurements"] = set_coherence(sims, meas, fs_hz)
+    if meas.shape[0] >= 2:
+        curves["measurements/measurements"] = set_coherence(meas, None, fs_hz)[1]
+    if sims.shape[0] >= 2:
+        curves["simulations/simulations"] = set_coherence(sims, None, fs_hz)[1]
+    nominal = next((on_grid(s, grid).nominal for s in simulations if s.nominal is not None),
+                   None)
+    if nominal is not None:
+        nom = post_segments(nominal, grid, posts, span, spacing)[None]
+        curves["nominal/measurements"] = set_coherence(nom, meas, fs_hz)[1]
+    return {"segments": int(sims.shape[1]), "segment_m": span, "speed_m_s": speed,
+            "band_Hz": list(band_hz), "frequency_Hz": frequency.tolist(),
+            "coherence": {k: v.tolist() for k, v in curves.items()},
+            "mean_coherence": {k: mean_coherence(frequency, v, band_hz)
+                               for k, v in curves.items()}}
+
+
+def along_line_analysis(signal_set: SignalSet, half_window: float = 200.0,
+                        max_lag: float = 200.0) -> dict[str, Any]:
+    """Seed 000 Fig 14 and seed 003 Fig 12: local sigma / Fm in a ±``half_window`` m window and
+    the autocorrelation of the contact force against the lag [m], of the set's first member."""
+    from pantocat.signals.along_line import autocorrelation, local_sigma_over_mean
+
+    grid = common_grid([signal_set])
+    g = on_grid(signal_set, grid)
+    lag, r = autocorrelation(g.force[0], float(grid[1] - grid[0]), max_lag)
+    return {"source": signal_set.label, "half_window_m": half_window,
+            "position_m": grid.tolist(),
+            "local_sigma_over_mean": local_sigma_over_mean(g.force[0], grid,
+                                                           half_window).tolist(),
+            "lag_m": lag.tolist(), "autocorrelation": r.tolist()}
+
+
+def write_json(data: dict[str, Any], path: Path) -> None:
+    """Write ``data`` as JSON (NaN as null) atomically."""
+    import os
+
+    def clean(value: Any) -> Any:
+        if isinstance(value, float) and not np.isfinite(value):
+            return None
+        if isinstance(value, dict):
+            return {k: clean(v) for k, v in value.items()}
+        if isinstance(value, list):
+            return [clean(v) for v in value]
+        return value
+
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_text(json.dumps(clean(data), indent=1, allow_nan=False) + "\n",
+                         encoding="utf-8")
+    os.replace(temporary, path)

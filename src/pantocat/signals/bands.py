@@ -1,0 +1,69 @@
+"""Frequency band analysis (seed 000 §4.1, Fig 8): the variance of a signal split into bands
+centred on the harmonics of the span frequency.
+
+FBA compares signals that are not synchronized (simulations and measurements, or irregular
+lines) by the energy in each band instead of the spectrum line by line. The bands are
+``[(k - 1/2) f0, (k + 1/2) f0]`` around the harmonics k = 1 ... K of the median span frequency
+f0, plus a band below the first (``[0, f0 / 2]``) and one above the last (to the Nyquist
+frequency), so that the band energies of a signal sum to its variance exactly (Parseval, on the
+periodogram of the whole signal, mean removed).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+
+def band_edges(base_frequency: float, harmonics: int, fs: float) -> NDArray[np.float64]:
+    """Band edges: 0, f0/2, 3 f0/2, ..., (K + 1/2) f0, fs/2 [Hz or 1/m] (K + 2 bands)."""
+    if not base_frequency > 0 or harmonics < 1:
+        raise ValueError("base_frequency must be > 0 and harmonics >= 1")
+    top = (harmonics + 0.5) * base_frequency
+    if not top < fs / 2:
+        raise ValueError(f"the last band ({top:g}) must end below the Nyquist frequency "
+                         f"({fs / 2:g}): fewer harmonics or a finer sampling")
+    return np.concatenate([[0.0], (np.arange(harmonics + 1) + 0.5) * base_frequency,
+                           [fs / 2]])
+
+
+def band_energy(signal: ArrayLike, fs: float, base_frequency: float, harmonics: int,
+                axis: int = -1) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Energy (variance, unit²) of ``signal`` sampled at ``fs`` [Hz, or 1/m in space] in each
+    band of :func:`band_edges`: ``(edges, energy)``, energy with ``axis`` replaced by the
+    K + 2 bands. The energies sum to the variance (``np.var``) of the signal along ``axis``.
+
+    A periodogram line on an edge counts half in each band."""
+    data = np.moveaxis(np.asarray(signal, dtype=float), axis, -1)
+    n = data.shape[-1]
+    if n < 4:
+        raise ValueError(f"a band analysis needs at least 4 samples, got {n}")
+    edges = band_edges(base_frequency, harmonics, fs)
+    spectrum = np.fft.rfft(data - data.mean(axis=-1, keepdims=True), axis=-1)
+    power = np.abs(spectrum) ** 2 / n**2
+    power[..., 1:(n + 1) // 2] *= 2.0  # one-sided: every line but DC and Nyquist twice
+    frequency = np.fft.rfftfreq(n, 1.0 / fs)
+    weight = np.zeros((edges.size - 1, frequency.size))
+    for b in range(edges.size - 1):
+        lo, hi = edges[b], edges[b + 1]
+        inside = (frequency > lo) & (frequency < hi)
+        weight[b, inside] = 1.0
+        weight[b, np.isclose(frequency, lo, rtol=0, atol=1e-12 * fs) & (frequency > 0)] = 0.5
+        weight[b, np.isclose(frequency, hi, rtol=0, atol=1e-12 * fs)] += 0.5
+    weight[-1, np.isclose(frequency, edges[-1], rtol=0, atol=1e-12 * fs)] = 1.0
+    weight[0, 0] = 1.0  # the DC line (zero after removing the mean)
+    energy = power @ weight.T
+    return edges, np.moveaxis(energy, -1, axis)
+
+
+def band_energy_range(signals: ArrayLike, fs: float, base_frequency: float, harmonics: int
+                      ) -> dict[str, NDArray[np.float64]]:
+    """Seed 000 Fig 8 (left): over a set of signals (l, n), the band centres, edges and the
+    minimum, maximum and mean band energy per band (the shaded range of the figure)."""
+    data = np.atleast_2d(np.asarray(signals, dtype=float))
+    edges, energy = band_energy(data, fs, base_frequency, harmonics, axis=-1)
+    centres = np.concatenate([[0.25 * base_frequency],
+                              base_frequency * np.arange(1, harmonics + 1),
+                              [0.5 * (edges[-2] + edges[-1])]])
+    return {"edges": edges, "centre": centres, "min": energy.min(axis=0),
+            "max": energy.max(axis=0), "mean": energy.mean(axis=0), "energy": energy}
