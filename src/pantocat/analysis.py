@@ -17,7 +17,11 @@ A source is
 - a measured file (``.csv`` / ``.parquet``, :func:`pantocat.io.measured.read_measured`).
 
 Signals are compared on positions along the line [m], so spectra of sets are in 1/m; with the
-speed they are also given in Hz (f = v f_x).
+speed they are also given in Hz (f = v f_x). Before they are compared, every signal is low-passed
+like the standard statistics (EN 50317: 5th-order Butterworth, zero phase, 20 Hz at the train's
+speed, i.e. 20 / v in 1/m; ``cutoff_hz=None`` keeps the raw force) on its own grid and only then
+interpolated onto the common one, over the evaluated section (the case's statistics section by
+default): so the start-up of a run and the ends of a record stay out.
 """
 
 from __future__ import annotations
@@ -35,6 +39,10 @@ from pantocat.errors import CaseError
 
 COHERENCE_BAND_HZ = (0.0, 20.0)
 """Band of seed 000's scalar coherence (Table 2)."""
+STANDARD_CUTOFF_HZ = 20.0
+"""Cut-off of EN 50317's low-pass filter, applied before every comparison by default."""
+FILTER_ORDER = 5
+"""Order of that Butterworth filter (as in the standard statistics)."""
 
 
 @dataclass(frozen=True)
@@ -57,6 +65,8 @@ class SignalSet:
         Support (post) positions [m] of the line, if known.
     nominal
         The nominal run's force (n,) for a campaign, else None.
+    section
+        The evaluated section [from, to] of positions [m] of the source's case, if known.
     """
 
     label: str
@@ -66,6 +76,7 @@ class SignalSet:
     speed: float | None
     supports: NDArray[np.float64] | None = None
     nominal: NDArray[np.float64] | None = None
+    section: tuple[float, float] | None = None
 
     @property
     def spacing(self) -> float:
@@ -74,10 +85,11 @@ class SignalSet:
 
 
 def load_source(source: str | Path, columns: Mapping[str, str] | None = None,
-                scale: Mapping[str, float] | None = None, speed: float | None = None
-                ) -> SignalSet:
-    """Load a source (see the module docstring); ``columns``, ``scale``, ``speed`` are for
-    measured files (:func:`pantocat.io.measured.read_measured`)."""
+                scale: Mapping[str, float] | None = None, speed: float | None = None,
+                position_offset: float = 0.0) -> SignalSet:
+    """Load a source (see the module docstring); ``columns``, ``scale``, ``speed`` [m/s] are for
+    measured files (:func:`pantocat.io.measured.read_measured`), whose positions are moved by
+    ``position_offset`` [m] onto the model's line."""
     text = str(source)
     point = None
     path = Path(text)
@@ -93,21 +105,27 @@ def load_source(source: str | Path, columns: Mapping[str, str] | None = None,
 
         measured = read_measured(path, columns, scale, speed)
         v = (float(np.median(measured["speed"].values)) if "speed" in measured else speed)
-        return SignalSet(path.stem, "measurement", measured["position"].values,
+        return SignalSet(path.stem, "measurement",
+                         measured["position"].values + position_offset,
                          measured["contact_force"].values[None, :], v)
     raise CaseError("source", text, "a run directory (result.nc), a campaign directory "
                     "(signals.zarr, optionally DIR:POINT) or a .csv / .parquet measurement")
 
 
 def _run_source(path: Path) -> SignalSet:
+    import tomllib
+
+    from pantocat.io.case_file import case_from_dict
     from pantocat.io.results import read_dataset
 
     result = read_dataset(path)
     position = result["position"].values
     time = result["time"].values
     speed = float(np.median(np.diff(position) / np.diff(time)))
+    section = case_from_dict(tomllib.loads(result.attrs["case_toml"])).statistics.section
     return SignalSet(path.name, "simulation", position, result["contact_force"].values[None, :],
-                     speed, np.asarray(result["support_position"].values, dtype=float))
+                     speed, np.asarray(result["support_position"].values, dtype=float),
+                     section=section)
 
 
 def _campaign_source(path: Path, point: str | None) -> SignalSet:
@@ -128,7 +146,7 @@ def _campaign_source(path: Path, point: str | None) -> SignalSet:
     return SignalSet(f"{path.name}:{name}", "simulation",
                      np.asarray(signals["position"].values, dtype=float), force[done],
                      case.run.speed, np.asarray(case.catenary.support_positions),
-                     None if np.isnan(nominal).any() else nominal)
+                     None if np.isnan(nominal).any() else nominal, case.statistics.section)
 
 
 def common_grid(sets: Sequence[SignalSet], spacing: float | None = None,
@@ -154,6 +172,50 @@ def on_grid(signal_set: SignalSet, grid: NDArray[np.float64]) -> SignalSet:
     nominal = None if signal_set.nominal is None else interp(signal_set.nominal)
     return replace(signal_set, position=grid,
                    force=np.array([interp(f) for f in signal_set.force]), nominal=nominal)
+
+
+def lowpassed(signal_set: SignalSet, cutoff_hz: float | None, speed: float | None
+              ) -> SignalSet:
+    """The set on its own even grid (its median spacing), low-passed at ``cutoff_hz`` [Hz] at
+    its speed (or ``speed`` [m/s] if it has none) like the standard statistics; ``cutoff_hz``
+    None: unfiltered."""
+    from pantocat.signals.filters import lowpass
+
+    step = signal_set.spacing
+    own = signal_set.position[0] + step * np.arange(
+        int(np.floor((signal_set.position[-1] - signal_set.position[0]) / step + 1e-9)) + 1)
+    even = on_grid(signal_set, own)
+    if cutoff_hz is None:
+        return even
+    v = signal_set.speed if signal_set.speed is not None else speed
+    if v is None or not v > 0:
+        raise CaseError("speed", v, f"a speed for {signal_set.label} (a measured speed column "
+                        "or --speed) to filter it at the cut-off in Hz")
+    spatial = cutoff_hz / v  # 1/m
+    if spatial >= 0.5 / step:
+        return even  # nothing above the cut-off to remove on this grid
+    def filt(y: NDArray[np.float64]) -> NDArray[np.float64]:
+        return lowpass(y, 1.0 / step, spatial, FILTER_ORDER, True)
+
+    nominal = None if even.nominal is None else filt(even.nominal)
+    return replace(even, force=np.array([filt(f) for f in even.force]), nominal=nominal)
+
+
+def prepared(sets: Sequence[SignalSet], cutoff_hz: float | None = STANDARD_CUTOFF_HZ,
+             section: tuple[float, float] | None = None
+             ) -> tuple[NDArray[np.float64], list[SignalSet]]:
+    """The common grid and the sets filtered (:func:`lowpassed`) and put onto it, over
+    ``section`` (default: the first known case section)."""
+    speed = speed_of(sets)
+    if section is None:
+        section = next((s.section for s in sets if s.section is not None), None)
+    grid = common_grid(sets, section=section)
+    return grid, [on_grid(lowpassed(s, cutoff_hz, speed), grid) for s in sets]
+
+
+def _nominal(sets: Sequence[SignalSet]) -> NDArray[np.float64] | None:
+    """The first nominal run among ``sets`` (a campaign's)."""
+    return next((s.nominal for s in sets if s.nominal is not None), None)
 
 
 def median_span(sets: Sequence[SignalSet]) -> float:
@@ -206,85 +268,101 @@ def cutoff_sweep_analysis(run: str | Path, cutoffs: Sequence[float], reference: 
 
 
 def spectrum_analysis(sets: Sequence[SignalSet], nominal: SignalSet | None = None,
-                      harmonics: int = 8, segment_m: float | None = None) -> dict[str, Any]:
+                      harmonics: int = 8, segment_m: float | None = None,
+                      cutoff_hz: float | None = STANDARD_CUTOFF_HZ,
+                      section: tuple[float, float] | None = None) -> dict[str, Any]:
     """PSD of every set along the line (mean over its members) in 1/m, and, against
-    ``nominal`` (or a campaign's own nominal run), the spectrum of differences (seed 000 Fig 7);
-    with the span harmonics."""
+    ``nominal`` (a run; for a campaign its nominal run) or else a campaign's own nominal run,
+    the spectrum of differences (seed 000 Fig 7); with the span harmonics."""
     from pantocat.signals.spectra import difference_spectrum, spatial_power_spectral_density
 
     everything = [*sets, *([nominal] if nominal is not None else [])]
-    grid = common_grid(everything)
+    grid, ready = prepared(everything, cutoff_hz, section)
     span = median_span(everything)
     segment = segment_m if segment_m is not None else min(4 * span, grid[-1] - grid[0])
     spacing = float(grid[1] - grid[0])
     out: dict[str, Any] = {"spacing_m": spacing, "segment_m": segment, "median_span_m": span,
+                           "cutoff_Hz": cutoff_hz, "section_m": [grid[0], grid[-1]],
                            "span_harmonics_per_m": (np.arange(1, harmonics + 1) / span).tolist(),
                            "speed_m_s": speed_of(everything), "sets": {}}
-    reference = None if nominal is None else on_grid(nominal, grid).force[0]
-    for s in sets:
-        g = on_grid(s, grid)
+    reference = None
+    if nominal is not None:
+        base = ready[-1]
+        reference = base.nominal if base.nominal is not None else base.force[0]
+    for g in ready[:len(sets)]:
         f, psd = spatial_power_spectral_density(g.force, spacing, segment, axis=-1)
-        entry: dict[str, Any] = {"kind": s.kind, "members": int(g.force.shape[0]),
+        entry: dict[str, Any] = {"kind": g.kind, "members": int(g.force.shape[0]),
                                  "frequency_per_m": f.tolist(),
                                  "psd_N2_m": psd.mean(axis=0).tolist()}
-        base = reference if reference is not None else g.nominal
-        if base is not None:
-            _, diff = difference_spectrum(g.force, base, 1.0 / spacing, segment)
+        against = reference if reference is not None else g.nominal
+        if against is not None:
+            _, diff = difference_spectrum(g.force, against, 1.0 / spacing, segment)
             entry["difference_psd_N2_m"] = diff.tolist()
-        out["sets"][s.label] = entry
+        out["sets"][g.label] = entry
     return out
 
 
 def band_analysis(simulations: Sequence[SignalSet], measurements: Sequence[SignalSet],
-                  harmonics: int = 6) -> dict[str, Any]:
+                  harmonics: int = 6, cutoff_hz: float | None = STANDARD_CUTOFF_HZ,
+                  section: tuple[float, float] | None = None) -> dict[str, Any]:
     """Seed 000 Fig 8 (left): band energies about the span harmonics, their range over the
     simulations and over the measurements, and the nominal run's."""
     from pantocat.signals.bands import band_energy, band_energy_range
 
     everything = [*simulations, *measurements]
-    grid = common_grid(everything)
+    grid, ready = prepared(everything, cutoff_hz, section)
     span = median_span(everything)
     fs = 1.0 / float(grid[1] - grid[0])
     out: dict[str, Any] = {"median_span_m": span, "speed_m_s": speed_of(everything),
-                           "harmonics": harmonics}
-    for name, group in (("simulations", simulations), ("measurements", measurements)):
+                           "harmonics": harmonics, "cutoff_Hz": cutoff_hz,
+                           "section_m": [grid[0], grid[-1]]}
+    groups = (("simulations", ready[:len(simulations)]),
+              ("measurements", ready[len(simulations):]))
+    for name, group in groups:
         if not group:
             continue
-        members = np.concatenate([on_grid(s, grid).force for s in group])
+        members = np.concatenate([g.force for g in group])
         r = band_energy_range(members, fs, 1.0 / span, harmonics)
         out[name] = {"members": int(members.shape[0]),
                      **{k: v.tolist() for k, v in r.items() if k != "energy"},
                      "variance": members.var(axis=1).tolist()}
-    nominal = next((on_grid(s, grid).nominal for s in simulations if s.nominal is not None),
-                   None)
+    nominal = _nominal(ready[:len(simulations)])
     if nominal is not None:
         out["nominal"] = band_energy(nominal, fs, 1.0 / span, harmonics)[1].tolist()
     return out
 
 
 def coherence_analysis(simulations: Sequence[SignalSet], measurements: Sequence[SignalSet],
-                       band_hz: tuple[float, float] = COHERENCE_BAND_HZ) -> dict[str, Any]:
+                       band_hz: tuple[float, float] = COHERENCE_BAND_HZ,
+                       cutoff_hz: float | None = STANDARD_CUTOFF_HZ,
+                       section: tuple[float, float] | None = None) -> dict[str, Any]:
     """Seed 000 Fig 8 (right) and Table 2: coherence over segments of one median span centred
     on the posts, between the sets (simulations / measurements, measurements / measurements,
-    simulations / simulations, nominal / measurements), and the mean over ``band_hz``."""
+    simulations / simulations, nominal / measurements), and the mean over ``band_hz``. The
+    frequency is in Hz at the simulations' speed. (Filtering both signals by the same linear
+    filter leaves the coherence unchanged wherever the filter passes anything; it keeps the
+    analyses' signals the same.)"""
     from pantocat.signals.coherence import mean_coherence, post_segments, set_coherence
 
     everything = [*simulations, *measurements]
-    grid = common_grid(everything)
+    grid, ready = prepared(everything, cutoff_hz, section)
     spacing = float(grid[1] - grid[0])
     span = median_span(everything)
     posts = supports_of(everything)
-    speed = speed_of(everything)
+    speed = speed_of(simulations)
     if speed is None:
-        raise CaseError("speed", None, "a speed (from a simulation or a measured speed column) "
-                        "to express the coherence in Hz")
+        raise CaseError("speed", None, "a simulation with a speed, to express the coherence in "
+                        "Hz")
 
-    def segments(groups: Sequence[SignalSet]) -> NDArray[np.float64]:
-        members = np.concatenate([on_grid(s, grid).force for s in groups])
+    def segments(group: Sequence[SignalSet]) -> NDArray[np.float64]:
+        members = np.concatenate([g.force for g in group])
         return np.array([post_segments(m, grid, posts, span, spacing) for m in members])
 
-    sims = segments(simulations)
-    meas = segments(measurements)
+    sims = segments(ready[:len(simulations)])
+    meas = segments(ready[len(simulations):])
+    if sims.shape[1] < 2:
+        raise CaseError("section", [grid[0], grid[-1]], "a stretch of line with at least two "
+                        f"posts {span:g} m segments fit around (coherence averages segments)")
     fs_hz = speed / spacing  # samples per second at the train's speed
     curves: dict[str, NDArray[np.float64]] = {}
     frequency, curves["simulations/measurements"] = set_coherence(sims, meas, fs_hz)
@@ -292,12 +370,12 @@ def coherence_analysis(simulations: Sequence[SignalSet], measurements: Sequence[
         curves["measurements/measurements"] = set_coherence(meas, None, fs_hz)[1]
     if sims.shape[0] >= 2:
         curves["simulations/simulations"] = set_coherence(sims, None, fs_hz)[1]
-    nominal = next((on_grid(s, grid).nominal for s in simulations if s.nominal is not None),
-                   None)
+    nominal = _nominal(ready[:len(simulations)])
     if nominal is not None:
         nom = post_segments(nominal, grid, posts, span, spacing)[None]
         curves["nominal/measurements"] = set_coherence(nom, meas, fs_hz)[1]
     return {"segments": int(sims.shape[1]), "segment_m": span, "speed_m_s": speed,
+            "cutoff_Hz": cutoff_hz, "section_m": [grid[0], grid[-1]],
             "band_Hz": list(band_hz), "frequency_Hz": frequency.tolist(),
             "coherence": {k: v.tolist() for k, v in curves.items()},
             "mean_coherence": {k: mean_coherence(frequency, v, band_hz)
@@ -305,15 +383,16 @@ def coherence_analysis(simulations: Sequence[SignalSet], measurements: Sequence[
 
 
 def along_line_analysis(signal_set: SignalSet, half_window: float = 200.0,
-                        max_lag: float = 200.0) -> dict[str, Any]:
+                        max_lag: float = 200.0, cutoff_hz: float | None = STANDARD_CUTOFF_HZ,
+                        section: tuple[float, float] | None = None) -> dict[str, Any]:
     """Seed 000 Fig 14 and seed 003 Fig 12: local sigma / Fm in a ±``half_window`` m window and
-    the autocorrelation of the contact force against the lag [m], of the set's first member."""
+    the autocorrelation of the contact force against the lag [m], of the set's first member
+    (the whole record unless ``section`` is given: the window needs the line around it)."""
     from pantocat.signals.along_line import autocorrelation, local_sigma_over_mean
 
-    grid = common_grid([signal_set])
-    g = on_grid(signal_set, grid)
+    grid, (g,) = prepared([signal_set], cutoff_hz, section or (-np.inf, np.inf))
     lag, r = autocorrelation(g.force[0], float(grid[1] - grid[0]), max_lag)
-    return {"source": signal_set.label, "half_window_m": half_window,
+    return {"source": signal_set.label, "half_window_m": half_window, "cutoff_Hz": cutoff_hz,
             "position_m": grid.tolist(),
             "local_sigma_over_mean": local_sigma_over_mean(g.force[0], grid,
                                                            half_window).tolist(),

@@ -146,9 +146,10 @@ class Irregularity(FrozenModel):
     psd: Spectrum | None = quantity(None, unit="-", description="height_spectrum (m²·m over "
                                     "1/m) or aerodynamic (N²/Hz over Hz): the PSD.")
     mean_force_interval: tuple[float, float] | None = quantity(
-        None, unit="N", description="aerodynamic: central 95 % interval [low, high] of a "
-        "constant extra force per sample, drawn from a normal distribution (seed 000 §2.3: the "
-        "measured mean aerodynamic force varies by about ±13 N).")
+        None, unit="N", description="aerodynamic: central 95 % interval [-d, d] of a constant "
+        "deviation from the case's mean force (static plus aerodynamic law) per sample, drawn "
+        "from a normal distribution; centred on 0 (seed 000 §2.3: measured means of 83-109 N "
+        "about 96 N give [-13, 13]).")
     wear_law: WearLawParameters | None = quantity(None, unit="-", description="wear: the "
                                                   "constants of seed 000 eq 2.1-2.2.")
     passages: float | None = quantity(None, unit="-", description="wear: passages of the "
@@ -186,8 +187,16 @@ class Irregularity(FrozenModel):
             if interval is not None and not (np.isfinite(interval).all()
                                              and interval[0] <= interval[1]):
                 raise ValueError("mean_force_interval must be finite [low, high], low <= high")
-        elif self.kind == "wear" and (self.wear_law is None or self.nominal_area_mm2 is None):
-            raise ValueError("wear needs wear_law and nominal_area_mm2")
+            if interval is not None and abs(interval[0] + interval[1]) > 1e-9 * (
+                    abs(interval[0]) + abs(interval[1])):
+                raise ValueError("mean_force_interval is a deviation from the case's mean "
+                                 "force and must be centred on 0, [-d, d] (put another mean "
+                                 "into the pantograph's static force)")
+        elif self.kind == "wear":
+            missing = [name for name in ("wear_law", "nominal_area_mm2")
+                       if getattr(self, name) is None]
+            if missing:
+                raise ValueError(f"wear needs {' and '.join(missing)}")
         return self
 
 
@@ -208,7 +217,7 @@ class MeanForceLimits(FrozenModel):
 
     The defaults are the AC curves of EN 50367 / TSI LOC&PAS as commonly quoted,
     Fm,min = 0.00047 v² + 60 N and Fm,max = 0.00097 v² + 70 N; they were not checked against
-    the standard's text (``reference/catalog-research.md`` marks them unconfirmed): give the
+    the standard's text (the project's reference notes mark them unconfirmed): give the
     curves of your system here."""
 
     minimum: tuple[float, float] = quantity((0.00047, 60.0), unit="N·h²/km², N",
@@ -471,11 +480,10 @@ def _create_signal_store(output: Path, campaign: Campaign, base: Case) -> None:
 
     root = zarr.open_group(output / SIGNALS_STORE, mode="a")
     for point in campaign.design_points:
-        if point.name in root:
-            continue
+        # every array on its own: a store interrupted while being built is completed on resume
         case = point_case(base, point)
         n = _signal_length(case)
-        group = root.create_group(point.name)
+        group = root.require_group(point.name)
         group.attrs.update({"speed_kmh": case.run.speed_kmh,
                             "static_force_N": case.pantograph.static_force,
                             "description": "leading pantograph, first contact point"})
@@ -484,15 +492,19 @@ def _create_signal_store(output: Path, campaign: Campaign, base: Case) -> None:
                                                       + case.run.speed * t, "m"),
                        "sample": (np.arange(campaign.samples), "-")}
         for name, (values, unit) in coordinates.items():
+            if name in group and group[name].attrs.get("complete"):
+                continue
             dim = "sample" if name == "sample" else "time"
             array = group.create_array(name, shape=values.shape, dtype=values.dtype,
-                                       dimension_names=(dim,))
+                                       dimension_names=(dim,), overwrite=True)
             array[:] = values
-            array.attrs["units"] = unit
+            array.attrs.update({"units": unit, "complete": True})
         for name, unit in (("contact_force", "N"), ("contact_height", "m")):
             for prefix, shape, chunks, dims in (
                     ("", (campaign.samples, n), (1, n), ("sample", "time")),
                     ("nominal_", (n,), (n,), ("time",))):
+                if prefix + name in group:
+                    continue  # created whole by one call: it holds finished samples' chunks
                 array = group.create_array(prefix + name, shape=shape, chunks=chunks,
                                            dtype="float32", fill_value=np.nan,
                                            dimension_names=dims)
@@ -537,6 +549,13 @@ def _load_wear_state(output: Path, campaign: Campaign, index: int
     return np.asarray(np.load(path), dtype=np.float64)
 
 
+def _failed_row(campaign: Campaign, point: str, index: int, error: Exception
+                ) -> dict[str, Any]:
+    """The row of a sample that could not run (its wear state is missing)."""
+    return {"design_point": point, "sample": index, "seed": campaign.seed, "error": str(error),
+            "wall_s": 0.0}
+
+
 def _run_wear_chain(campaign: Campaign, base: Case, output: Path,
                     advance: Callable[[], None]) -> None:
     """Run the first design point's samples in order, each on the wire worn by the ones
@@ -555,9 +574,8 @@ def _run_wear_chain(campaign: Campaign, base: Case, output: Path,
         try:
             loss = _load_wear_state(output, campaign, index)
         except CaseError as exc:
-            row: dict[str, Any] = {"design_point": point.name, "sample": index,
-                                   "seed": campaign.seed, "error": str(exc), "wall_s": 0.0}
-            _record(output, campaign, point.name, index, row, None)
+            _record(output, campaign, point.name, index,
+                    _failed_row(campaign, point.name, index, exc), None)
             advance()
             continue
         row, signals, result = _run_sample(campaign, base, point, index, loss)
@@ -587,8 +605,7 @@ def _run_and_write(campaign_json: str, base_json: str, point_name: str, index: i
         try:
             loss = _load_wear_state(output, campaign, index)
         except CaseError as exc:
-            row = {"design_point": point_name, "sample": index, "seed": campaign.seed,
-                   "error": str(exc), "wall_s": 0.0}
+            row = _failed_row(campaign, point_name, index, exc)
             _record(output, campaign, point_name, index, row, None)
             return row
     row, signals = run_one(campaign, base, point, index, loss)

@@ -189,7 +189,18 @@ def _analyze_parser(sub: Any) -> None:
             p.add_argument("--scale", default=None, metavar="NAME=FACTOR,...",
                            help="measured files: factor to SI per column (position=1000 for km)")
             p.add_argument("--speed", type=float, default=None,
-                           help="measured files recorded in time: constant speed [km/h]")
+                           help="measured files without a speed column: speed [km/h]")
+            p.add_argument("--position-offset", type=float, default=0.0, metavar="M",
+                           help="measured files: add M metres to their positions to put them "
+                           "on the model's line (0)")
+            p.add_argument("--section", type=float, nargs=2, default=None,
+                           metavar=("FROM", "TO"), help="positions compared [m] (default: the "
+                           "simulations' statistics section)")
+            filt = p.add_mutually_exclusive_group()
+            filt.add_argument("--cutoff", type=float, default=20.0, metavar="HZ",
+                              help="low-pass every signal at HZ first, like the standard "
+                              "statistics (20)")
+            filt.add_argument("--raw", action="store_true", help="compare unfiltered signals")
         _common(p)
 
     sweep = kinds.add_parser("cutoff-sweep", help="statistics against the low-pass cut-off "
@@ -508,9 +519,18 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         columns = _pairs(args.columns, "--columns", number=False)
         scale = _pairs(args.scale, "--scale", number=True)
         speed = None if args.speed is None else args.speed / 3.6
+        if args.speed is not None and not args.speed > 0:
+            raise CaseError("--speed", args.speed, "> 0 km/h")
+        if not args.raw and not args.cutoff > 0:
+            raise CaseError("--cutoff", args.cutoff, "> 0 Hz (or --raw)")
+        if args.section is not None and not args.section[0] < args.section[1]:
+            raise CaseError("--section", args.section, "FROM < TO")
+        options: dict[str, Any] = {
+            "cutoff_hz": None if args.raw else args.cutoff,
+            "section": None if args.section is None else tuple(args.section)}
 
         def load(source: str) -> analysis.SignalSet:
-            return analysis.load_source(source, columns, scale, speed)
+            return analysis.load_source(source, columns, scale, speed, args.position_offset)
     if kind == "cutoff-sweep":
         try:
             lo, hi, step = (float(v) for v in args.cutoffs.split(":"))
@@ -524,23 +544,24 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     elif kind == "spectrum":
         nominal = None if args.nominal is None else load(args.nominal)
         data = analysis.spectrum_analysis([load(s) for s in args.sources], nominal,
-                                          segment_m=args.segment)
+                                          segment_m=args.segment, **options)
         figure = plots.plot_spectra
     elif kind == "fba":
         if args.harmonics < 1:
             raise CaseError("--harmonics", args.harmonics, ">= 1")
         data = analysis.band_analysis([load(s) for s in args.simulations],
-                                      [load(s) for s in args.measurements], args.harmonics)
+                                      [load(s) for s in args.measurements], args.harmonics,
+                                      **options)
         figure = plots.plot_bands
     elif kind == "coherence":
         data = analysis.coherence_analysis([load(s) for s in args.simulations],
-                                           [load(s) for s in args.measurements])
+                                           [load(s) for s in args.measurements], **options)
         figure = plots.plot_coherence
     else:
         if not args.window > 0 or not args.max_lag > 0:
             raise CaseError("--window/--max-lag", [args.window, args.max_lag], "> 0 m")
         source = load(args.source)
-        data = analysis.along_line_analysis(source, args.window, args.max_lag)
+        data = analysis.along_line_analysis(source, args.window, args.max_lag, **options)
         if source.supports is not None:
             extra["span"] = float(np.median(np.diff(source.supports)))
         figure = plots.plot_along_line

@@ -116,3 +116,40 @@ def test_fokstua_example_reproduces_the_trends_of_seed_001_table_4(
     # docs/fokstua.md is this example's output (regenerate it when the physics changes)
     committed = (Path(__file__).parents[2] / "docs" / "fokstua.md").read_text()
     assert page.read_text() == committed
+
+
+def test_fokstua_cutoff_sweep_reproduces_the_directions_of_seed_001(tmp_path: Path) -> None:
+    """Seed 001 §4.3.2: from 20 to 80 Hz the contact force's sigma and maximum rise and its
+    minimum falls (+11 %, +36 %, -19 %); docs/filter-sweep.md is the example's output."""
+    module = _load("fokstua_cutoff_sweep")
+    page = tmp_path / "filter-sweep.md"
+    ref, out = module.main(["--write", str(page), "--figure", str(tmp_path / "sweep.png")])
+    k = list(module.CUTOFFS).index(ref["compared_Hz"])
+    for variant in out.values():
+        assert variant["relative_std"][k] > 0
+        assert variant["relative_max"][k] > 0
+        assert variant["relative_min"][k] < 0
+        assert abs(variant["relative_mean"][k]) < 1e-3  # the mean does not move
+        assert variant["relative_std"][list(module.CUTOFFS).index(20.0)] == 0.0
+    committed = (Path(__file__).parents[2] / "docs" / "filter-sweep.md").read_text()
+    assert page.read_text() == committed
+    assert (tmp_path / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_measured_vs_simulated_example_compares_the_sets(tmp_path: Path) -> None:
+    """Passes of one line are more coherent with each other than with simulations of other
+    random lines (seed 000 §4.1: the measurements' mutual coherence bounds the model's), and
+    the FBA ranges of both sets are there for every band."""
+    module = _load("measured_vs_simulated")
+    out = module.main(["--write", str(tmp_path)])
+    coherence = out["coherence"]["mean_coherence"]
+    assert coherence["measurements/measurements"] > coherence["simulations/measurements"]
+    assert 0 < coherence["simulations/measurements"] < 1
+    assert "nominal/measurements" in coherence
+    bands = out["bands"]
+    for name in ("simulations", "measurements"):
+        entry = bands[name]
+        assert len(entry["min"]) == 8 and all(0 < a <= b for a, b in zip(
+            entry["min"], entry["max"], strict=True))
+    assert {p.name for p in (tmp_path / "figures").iterdir()} == {"fba.png", "coherence.png"}
+    assert len(list(tmp_path.glob("measured-*.csv"))) == module.MEASURED

@@ -116,6 +116,15 @@ def test_band_energies_sum_to_the_variance(n: int, harmonics: int, seed: int) ->
     assert edges[0] == 0 and edges[-1] == fs / 2
 
 
+@pytest.mark.parametrize(("n", "fs", "base"), [(4500, 10.0, 1 / 45.0), (6000, 2.0, 1 / 60.0),
+                                              (1000, 4.0, 0.1)])
+def test_lines_on_band_edges_count_once(n: int, fs: float, base: float) -> None:
+    """Grids where periodogram lines fall on band edges (10 spans of 45 m every 0.1 m, ...)."""
+    signal = np.random.default_rng(n).standard_normal(n)
+    _, energy = band_energy(signal, fs, base, 8 if (8.5 * base) < fs / 2 else 3)
+    assert energy.sum() == pytest.approx(signal.var(), rel=1e-12)
+
+
 def test_a_span_harmonic_falls_in_its_band() -> None:
     x = np.arange(0.0, 3000.0, 0.5)
     signal = np.sin(2 * np.pi * 2 * x / 60.0)  # second span harmonic, whole periods
@@ -132,16 +141,22 @@ def test_coherence_is_one_for_linear_relations_and_small_for_independent_noise()
     rng = np.random.default_rng(1)
     x = rng.standard_normal((20, 128))
     f, gamma = coherence(x, 3.0 * x, fs=100.0)
-    np.testing.assert_allclose(gamma, 1.0, atol=1e-12)
+    np.testing.assert_allclose(gamma[1:], 1.0, atol=1e-12)  # f = 0: the means are removed
     # a linear filter relation: a circular delay of each segment
     _, delayed = coherence(x, np.roll(x, 5, axis=1), fs=100.0)
     np.testing.assert_allclose(delayed[1:], 1.0, atol=1e-12)
     _, independent = coherence(x, rng.standard_normal((20, 128)), fs=100.0)
     assert independent.mean() == pytest.approx(1 / 20, rel=0.3)  # E[gamma²] = 1/l
     assert mean_coherence(f, np.full(f.size, 0.5), (0.0, 20.0)) == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="two segments"):
+        coherence(x[:1], x[:1], fs=100.0)  # one segment: 1 everywhere by construction
+    # the segments' means do not count: a common offset adds no coherence
+    offset = 100.0 + rng.standard_normal((20, 128))
+    _, shifted = coherence(offset, 100.0 + rng.standard_normal((20, 128)), fs=100.0)
+    assert shifted[0] == 0.0 and shifted.mean() < 0.15
     sets = rng.standard_normal((3, 20, 128))
     _, within = set_coherence(np.vstack([sets[:1], sets[:1]]), None, 100.0)
-    np.testing.assert_allclose(within, 1.0, atol=1e-12)  # two identical members
+    np.testing.assert_allclose(within[1:], 1.0, atol=1e-12)  # two identical members
     with pytest.raises(ValueError, match="two members"):
         set_coherence(sets[:1], None, 100.0)
 

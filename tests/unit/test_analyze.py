@@ -42,10 +42,15 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _measured_csv(run_dir: Path, path: Path, noise: float = 0.0, seed: int = 0) -> Path:
-    """The run's contact force every 0.5 m (position in km), as a recording car would give."""
+    """The run's contact force every 0.5 m (position in km), as a recording car would give:
+    anti-alias filtered (50 Hz, below the 0.5 m grid's 69 Hz Nyquist at 250 km/h), sampled."""
+    from pantocat.signals.filters import lowpass
+
     result = read_dataset(run_dir)
+    fs = 1.0 / float(np.median(np.diff(result["time"].values)))
     x = np.arange(100.0, 400.0, 0.5)
-    force = np.interp(x, result["position"].values, result["contact_force"].values)
+    force = np.interp(x, result["position"].values,
+                      lowpass(result["contact_force"].values, fs, 50.0))
     force = force + noise * np.random.default_rng(seed).standard_normal(x.size)
     lines = ["km,F_N"] + [f"{a / 1000:.7f},{b:.6f}" for a, b in zip(x, force, strict=True)]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
@@ -116,8 +121,8 @@ def test_cutoff_sweep_command(run_dir: Path, tmp_path: Path,
 def test_fba_and_coherence_between_a_run_and_measurements(run_dir: Path, tmp_path: Path,
                                                           capsys: pytest.CaptureFixture[str]
                                                           ) -> None:
-    """Measurements that are the run itself (plus a little noise) are coherent with it and
-    their band energies bracket the run's."""
+    """Measurements that are the run itself (plus a little noise) are coherent with it, and
+    their band energies are the run's plus the noise's."""
     files = [str(_measured_csv(run_dir, tmp_path / f"m{k}.csv", noise=0.5, seed=k))
              for k in range(3)]
     options = ["--columns", "position=km,contact_force=F_N", "--scale", "position=1000"]
@@ -134,8 +139,14 @@ def test_fba_and_coherence_between_a_run_and_measurements(run_dir: Path, tmp_pat
     assert len(sim["centre"]) == 8 and meas["members"] == 3
     # the band energies of each signal sum to its variance
     assert sum(sim["mean"]) == pytest.approx(sim["variance"][0], rel=1e-9)
-    # white noise of 0.5 N adds about 0.25 N² spread over all bands
-    assert sum(meas["mean"]) == pytest.approx(sum(sim["mean"]) + 0.25, rel=0.02)
+    # 0.5 N of white noise every 0.5 m, low-passed at 20 Hz at 250 km/h (0.288 1/m of the
+    # 1 1/m band) adds about 0.25 x 0.288 N² over the bands
+    assert sum(meas["mean"]) == pytest.approx(sum(sim["mean"]) + 0.25 * 0.288, rel=0.01)
+    strong = [k for k in range(1, 7) if sim["mean"][k] > 0.01 * sum(sim["mean"])]
+    assert strong  # the span-harmonic bands that hold the energy hold the run's, to 3 % (the
+    # weak ones take leakage from them, which the two grids' filters shape differently)
+    for k in strong:
+        assert meas["mean"][k] == pytest.approx(sim["mean"][k], rel=0.03)
     assert (out / "fba.svg").read_text().lstrip().startswith("<?xml")
 
 
@@ -148,8 +159,11 @@ def test_spectrum_and_along_line_commands(run_dir: Path, tmp_path: Path) -> None
     assert max(entry["difference_psd_N2_m"]) == 0.0  # the run against itself
     f = np.array(entry["frequency_per_m"])
     psd = np.array(entry["psd_N2_m"])
-    # the strongest line of a contact force is at a span or dropper harmonic
-    assert f[np.argmax(psd[1:]) + 1] > 0.5 / 60.0
+    # the strongest line is a span harmonic (here the 9th, the droppers' ~6.7 m spacing),
+    # within the Welch resolution
+    resolution = 1.0 / spectra["segment_m"]
+    peak = f[np.argmax(psd)]
+    assert peak > 0.5 / 60.0 and abs(peak * 60.0 - round(peak * 60.0)) / 60.0 <= resolution
     assert main(["analyze", "along-line", str(run_dir), "-o", str(out), "--window", "60",
                  "--max-lag", "130", "--quiet"]) == 0
     along = json.loads((out / "along_line.json").read_text())

@@ -335,9 +335,14 @@ def test_the_signal_store_holds_every_samples_contact_force(finished: Path,
         values = stored[name].values if index == NOMINAL else stored[name].values[index]
         np.testing.assert_allclose(values, signals["contact_force"].astype(np.float32),
                                    rtol=1e-6, atol=1e-4)
-    # the positions are the leading pantograph's, at the design point's speed
-    v = np.diff(stored["position"].values) / np.diff(stored["time"].values)
-    np.testing.assert_allclose(v, 280.0 / 3.6, rtol=1e-9)
+    # the stored grid is the runs' own: times and leading-pantograph positions
+    from pantocat.campaign import _run_sample
+
+    _, _, result = _run_sample(campaign, case, point, NOMINAL, None)
+    np.testing.assert_allclose(stored["time"].values, result["time"].values, rtol=0,
+                               atol=1e-9)
+    np.testing.assert_allclose(stored["position"].values, result["position"].values, rtol=0,
+                               atol=1e-6)
     from pantocat.errors import CaseError
 
     with pytest.raises(CaseError, match="design point"):
@@ -356,6 +361,7 @@ def test_a_failed_samples_signals_stay_empty(tmp_path: Path) -> None:
     out = tmp_path / "out"
     run_campaign(campaign, case, out, workers=1)
     rows = [r for r in _rows(out) if r["design_point"] == "v250" and r["sample"] != NOMINAL]
+    assert any(r["error"] for r in rows) and not all(r["error"] for r in rows)
     force = load_signals(out, "v250")["contact_force"].values
     for r in rows:
         assert np.isnan(force[r["sample"]]).all() == (r["error"] is not None)
@@ -494,7 +500,9 @@ def test_a_wear_campaign_refuses_an_overlap(tmp_path: Path) -> None:
         load_campaign(_files(tmp_path, text))
 
 
-def test_the_report_gives_the_certification_numbers(finished: Path) -> None:
+def test_the_report_gives_the_certification_numbers(finished: Path, tmp_path: Path) -> None:
+    import shutil
+
     """Seed 000 §5: Fm - 3 sigma and sigma / Fm with their spread, the nominal values and the
     mean-force limit curves at each design point's speed."""
     rows = [r for r in _rows(finished) if r["design_point"] == "v280"]
@@ -510,6 +518,38 @@ def test_the_report_gives_the_certification_numbers(finished: Path) -> None:
     assert entry["speed_kmh"] == 280.0
     assert entry["mean_force_limits_N"] == pytest.approx([0.00047 * 280**2 + 60,
                                                           0.00097 * 280**2 + 70])
-    fm = [r["mean_N"] for r in samples]
-    low, high = entry["mean_force_limits_N"]
-    assert entry["within_limits"] == (all(low <= f <= high for f in fm) and min(minimum) > 0)
+    assert entry["within_limits"] is True  # 116 N at 280 km/h lies between 97 and 146 N
+    # limits no sample meets (Fm,min 10 kN) turn the verdict
+    strict = tmp_path / "strict"
+    shutil.copytree(finished, strict)
+    stored = json.loads((strict / "campaign.json").read_text())
+    stored["campaign"]["mean_force_limits"] = {"minimum": [0.0, 1e4], "maximum": [0.0, 2e4]}
+    (strict / "campaign.json").write_text(json.dumps(stored))
+    entry = campaign_report(strict)["v280"]
+    assert entry["within_limits"] is False and entry["mean_force_limits_N"] == [1e4, 2e4]
+
+
+def test_a_signal_store_interrupted_while_built_is_completed_on_resume(finished: Path,
+                                                                      tmp_path: Path) -> None:
+    import shutil
+
+    import zarr
+
+    campaign, case = load_campaign(_files(tmp_path))
+    out = tmp_path / "half"
+    shutil.copytree(finished, out)
+    shutil.rmtree(out / "signals.zarr" / "v280" / "contact_height")
+    shutil.rmtree(out / "signals.zarr" / "v280" / "position")
+    for part in (out / PARTS_DIR).glob("v280-*.parquet"):
+        part.unlink()
+    run_campaign(campaign, case, out, workers=1, resume=True)
+    group = zarr.open_group(out / "signals.zarr" / "v280", mode="r")
+    assert {"contact_height", "position", "contact_force"} <= set(group.array_keys())
+    assert len(_rows(out)) == 10
+
+
+def test_an_off_centre_mean_force_interval_is_refused(tmp_path: Path) -> None:
+    text = CAMPAIGN.replace('kind = "installation"\nlevel = 2',
+                            'kind = "aerodynamic"\nmean_force_interval = [83.0, 109.0]')
+    with pytest.raises(CaseErrors, match="centred on 0"):
+        load_campaign(_files(tmp_path, text))

@@ -5,7 +5,7 @@ columns named its own way. :func:`read_measured` maps the file's columns onto pa
 (``position`` [m], ``time`` [s], ``contact_force`` [N], ``height`` [m], ``stagger`` [m],
 ``speed`` [m/s]) with a factor per column for other units, and returns an
 :class:`xarray.Dataset` over ``position``; :func:`resample` puts it onto another grid, e.g. a
-simulation's (:func:`pantocat.analysis.load_signals`). A file recorded in time needs a
+simulation's positions. A file recorded in time needs a
 ``position`` column, a ``speed`` column or a constant ``speed`` to place its samples on the line.
 """
 
@@ -49,9 +49,10 @@ def read_measured(path: Path | str, columns: Mapping[str, str] | None = None,
 
     path = Path(path)
     mapping = {name: name for name in FIELDS} | dict(columns or {})
-    unknown = sorted(set(mapping) - set(FIELDS))
-    if unknown:
-        raise CaseError("columns", unknown, f"pantocat names among {sorted(FIELDS)}")
+    for option, given in (("columns", columns), ("scale", scale)):
+        unknown = sorted(set(given or {}) - set(FIELDS))
+        if unknown:
+            raise CaseError(option, unknown, f"pantocat names among {sorted(FIELDS)}")
     try:
         if path.suffix.lower() == ".csv":
             table = pyarrow.csv.read_csv(path)
@@ -95,7 +96,8 @@ def read_measured(path: Path | str, columns: Mapping[str, str] | None = None,
         data["position"] = start_position + steps
     x = data["position"]
     if x.size < 2 or np.any(np.diff(x) <= 0):
-        raise CaseError(f"column {mapping['position']!r}", "not increasing",
+        source = "position" if mapping["position"] in table.column_names else "time"
+        raise CaseError(f"column {mapping[source]!r}", "not increasing",
                         "strictly increasing positions (at least two; reverse a run recorded "
                         "against the kilometre direction)")
     return xr.Dataset(

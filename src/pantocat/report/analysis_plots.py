@@ -72,22 +72,29 @@ def plot_spectra(data: dict[str, Any], path: Path) -> Path:
 
 def plot_bands(data: dict[str, Any], path: Path) -> Path:
     """Seed 000 Fig 8 (left): the range (min-max) of band energy over the simulations and over
-    the measurements, and the nominal run's."""
+    the measurements, and the nominal run's, band by band (below the first span harmonic, each
+    harmonic k, above the last)."""
+    harmonics = int(data["harmonics"])
+    labels = ["< 1", *(str(k) for k in range(1, harmonics + 1)), f"> {harmonics}"]
+    x = np.arange(len(labels))
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
-    for name, colour in (("measurements", "0.75"), ("simulations", "0.35")):
+    for name, colour, hatch in (("measurements", "C1", "//"), ("simulations", "C0", None)):
         if name in data:
             entry = data[name]
-            centre = np.asarray(entry["centre"])
-            ax.fill_between(centre, entry["min"], entry["max"], color=colour, alpha=0.5,
-                            label=f"{name} ({entry['members']}): min-max")
+            ax.fill_between(x, entry["min"], entry["max"], color=colour, alpha=0.35,
+                            hatch=hatch, label=f"{name} ({entry['members']}): min-max")
+            ax.plot(x, entry["mean"], color=colour, lw=1.0)
     if "nominal" in data:
-        group = data["simulations"] if "simulations" in data else data["measurements"]
-        centre = np.asarray(group["centre"])
-        ax.plot(centre, data["nominal"], "k:", marker="o", ms=3, label="nominal line")
+        ax.plot(x, data["nominal"], "k:", marker="o", ms=3, label="nominal line")
+    ax.set_xticks(x, labels)
     ax.set_yscale("log")
-    ax.set_xlabel("band centre, spatial frequency [1/m] (bands about the span harmonics)")
+    ax.set_xlabel(f"band: span harmonic k (k / {data['median_span_m']:g} m ± half a "
+                  "harmonic)")
     ax.set_ylabel("band energy (variance) [N²]")
-    ax.set_title(f"frequency band analysis (median span {data['median_span_m']:g} m)")
+    cutoff = (f", force filtered at {data['cutoff_Hz']:g} Hz" if data.get("cutoff_Hz")
+              else ", unfiltered force")
+    ax.set_title(f"frequency band analysis{cutoff}")
+    ax.grid(alpha=0.3, which="both", axis="y")
     ax.legend(fontsize=8)
     return _save(fig, path)
 
@@ -119,11 +126,17 @@ def plot_along_line(data: dict[str, Any], path: Path, span: float | None = None)
     of the contact force against the lag."""
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 7), constrained_layout=True)
     top.plot(data["position_m"], data["local_sigma_over_mean"], color="C0")
-    top.axhline(0.3, color="C3", ls="--", lw=1.0, label="0.3 (EN 50367 criterion)")
+    if data.get("cutoff_Hz") == 20.0:  # the criterion is on the 20 Hz filtered force
+        top.axhline(0.3, color="C3", ls="--", lw=1.0,
+                    label="0.3 (EN 50367 criterion, 20 Hz filtered force)")
     top.set_xlabel("position [m]")
     top.set_ylabel("local sigma / Fm [-]")
-    top.set_title(f"{data['source']}: sigma / Fm over ±{data['half_window_m']:g} m")
-    top.legend(fontsize=8)
+    filtered = (f"filtered at {data['cutoff_Hz']:g} Hz" if data.get("cutoff_Hz")
+                else "unfiltered")
+    top.set_title(f"{data['source']}: sigma / Fm over ±{data['half_window_m']:g} m "
+                  f"({filtered})")
+    if data.get("cutoff_Hz") == 20.0:
+        top.legend(fontsize=8)
     bottom.plot(data["lag_m"], data["autocorrelation"], color="C1")
     if span is not None:
         for k in range(1, int(max(data["lag_m"]) // span) + 1):

@@ -43,15 +43,21 @@ def band_energy(signal: ArrayLike, fs: float, base_frequency: float, harmonics: 
     power = np.abs(spectrum) ** 2 / n**2
     power[..., 1:(n + 1) // 2] *= 2.0  # one-sided: every line but DC and Nyquist twice
     frequency = np.fft.rfftfreq(n, 1.0 / fs)
+    # each line belongs to one band, or half to each of two when it lies on their common edge
+    tolerance = 1e-9 * fs / n
+    edge = np.abs(frequency[:, None] - edges[None, :]) <= tolerance  # (lines, edges)
+    on_edge = edge.any(axis=1)
+    band = np.clip(np.searchsorted(edges, frequency, side="right") - 1, 0, edges.size - 2)
     weight = np.zeros((edges.size - 1, frequency.size))
-    for b in range(edges.size - 1):
-        lo, hi = edges[b], edges[b + 1]
-        inside = (frequency > lo) & (frequency < hi)
-        weight[b, inside] = 1.0
-        weight[b, np.isclose(frequency, lo, rtol=0, atol=1e-12 * fs) & (frequency > 0)] = 0.5
-        weight[b, np.isclose(frequency, hi, rtol=0, atol=1e-12 * fs)] += 0.5
-    weight[-1, np.isclose(frequency, edges[-1], rtol=0, atol=1e-12 * fs)] = 1.0
-    weight[0, 0] = 1.0  # the DC line (zero after removing the mean)
+    weight[band[~on_edge], np.flatnonzero(~on_edge)] = 1.0
+    for line in np.flatnonzero(on_edge):
+        k = int(np.argmax(edge[line]))  # the edge the line is on
+        if k == 0:
+            weight[0, line] = 1.0  # DC: zero after removing the mean
+        elif k == edges.size - 1:
+            weight[-1, line] = 1.0  # Nyquist
+        else:
+            weight[k - 1, line] = weight[k, line] = 0.5
     energy = power @ weight.T
     return edges, np.moveaxis(energy, -1, axis)
 

@@ -1,8 +1,8 @@
 """Frequency coherence between simulations and measurements (seed 000 §4.1, eq 4.1-4.3).
 
 Each signal is cut into l segments of equal length centred on the posts (supports) of the line;
-the cross and auto spectra are averaged over the segments (eq 4.2), from the plain DFT of each
-segment (eq 4.3, no window), and the coherence is
+the cross and auto spectra are averaged over the segments (eq 4.2), from the DFT of each
+segment (eq 4.3, no window) with the segment's mean removed, and the coherence is
 
     gamma²_xy(f_k) = |S_yx(f_k)|² / (S_xx(f_k) S_yy(f_k))                   (eq 4.1)
 
@@ -10,6 +10,11 @@ between 0 (no linear relation) and 1 (a linear relation). Between a set of l sim
 measurements the coherence is the mean of the l x m pairs' (within one set: of all pairs of
 different members); the scalar of seed 000 Table 2 is the mean of gamma² over 0-20 Hz, the area
 under the curve divided by the band.
+
+Departure from the letter of eq 4.3: the segment means are removed. A contact force's mean
+(~100 N) makes the f = 0 line of every pair coherent (gamma² ~ 1) whatever the signals do, which
+would raise the 0-20 Hz scalar by a few percent; the f = 0 line is left out of the scalar.
+With one segment gamma² is 1 at every line by construction, so at least two are required.
 """
 
 from __future__ import annotations
@@ -49,8 +54,11 @@ def coherence(x_segments: ArrayLike, y_segments: ArrayLike, fs: float
     y = np.atleast_2d(np.asarray(y_segments, dtype=float))
     if x.shape != y.shape or x.shape[1] < 2:
         raise ValueError("both signals need the same segments (l, N), N >= 2")
-    big_x = np.fft.rfft(x, axis=1)
-    big_y = np.fft.rfft(y, axis=1)
+    if x.shape[0] < 2:
+        raise ValueError("coherence needs at least two segments (with one it is 1 at every "
+                         "frequency): a longer stretch of line")
+    big_x = np.fft.rfft(x - x.mean(axis=1, keepdims=True), axis=1)
+    big_y = np.fft.rfft(y - y.mean(axis=1, keepdims=True), axis=1)
     s_xy = np.mean(big_x * np.conj(big_y), axis=0)
     s_xx = np.mean(np.abs(big_x) ** 2, axis=0)
     s_yy = np.mean(np.abs(big_y) ** 2, axis=0)
@@ -82,11 +90,12 @@ def set_coherence(set_a: ArrayLike, set_b: ArrayLike | None, fs: float
 def mean_coherence(frequency: ArrayLike, gamma: ArrayLike, band: tuple[float, float] = (0.0,
                                                                                         20.0)
                    ) -> float:
-    """Seed 000 Table 2: the area under gamma² over ``band`` divided by its width (trapezoids
-    on the lines inside the band), 0-1 (x 100 for the paper's percentage)."""
+    """Seed 000 Table 2: the area under gamma² over the lines inside ``band`` (trapezoids;
+    the f = 0 line left out, see the module docstring) divided by the frequency span of those
+    lines, 0-1 (x 100 for the paper's percentage)."""
     f = np.asarray(frequency, dtype=float)
     g = np.asarray(gamma, dtype=float)
-    inside = (f >= band[0]) & (f <= band[1])
+    inside = (f >= band[0]) & (f <= band[1]) & (f > 0)
     if inside.sum() < 2:
         raise ValueError(f"the band {band} holds fewer than two frequency lines")
     return float(np.trapezoid(g[inside], f[inside]) / (f[inside][-1] - f[inside][0]))

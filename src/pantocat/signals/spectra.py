@@ -26,9 +26,9 @@ def power_spectral_density(signal: ArrayLike, fs: float, segment_s: float = DEFA
 
     data = np.asarray(signal, dtype=float)
     if not fs > 0:
-        raise ValueError(f"the sampling rate must be > 0 Hz, got {fs}")
+        raise ValueError(f"the sampling rate must be > 0 (per s or per m), got {fs}")
     if not segment_s > 0:
-        raise ValueError(f"the segment length must be > 0 s, got {segment_s}")
+        raise ValueError(f"the segment length must be > 0 (s or m), got {segment_s}")
     n = data.shape[axis]
     if n < 8:
         raise ValueError(f"a PSD needs at least 8 samples, got {n}")

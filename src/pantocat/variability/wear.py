@@ -192,16 +192,18 @@ def run_on_worn_wire(case: Case, area_loss: NDArray[np.float64] | None,
     if area_loss is None or not np.any(area_loss):
         prepared = prepare(case)
     else:
+        from pantocat.fem.mesh import build_mesh
+
         loss = np.asarray(area_loss, dtype=float)
+        node_x = build_mesh(case.catenary, case.run.element_length).node_x
+        if loss.shape != (node_x.size - 1,):
+            raise ValueError(f"area_loss needs one value per contact-wire element "
+                             f"({node_x.size - 1}), got shape {loss.shape}")
         section = 1.0 - loss / nominal_area
         if np.any(section < MIN_SECTION):
             raise ValueError(f"the wire is worn through (less than {MIN_SECTION:.0%} of its "
                              "section left): fewer passages or a milder wear law")
         shared = prepare_shared(case, contact_wire_section=section)
-        node_x = shared.system.mesh.node_x
-        if loss.shape != (node_x.size - 1,):
-            raise ValueError(f"area_loss needs one value per contact-wire element "
-                             f"({node_x.size - 1}), got shape {loss.shape}")
         centre = 0.5 * (node_x[:-1] + node_x[1:])
         prepared = prepare(case, shared=shared,
                            contact_wire_offset=(centre, wear_depth(loss, nominal_area) * 1e-3))
@@ -253,10 +255,6 @@ def wear_iterations(case: Case, law: WearLaw, passages: Sequence[float],
     for j, count in enumerate(counts):
         if loss is not None and profile is not None:
             loss = loss + profile * (count - counts[j - 1])
-            if np.any(1.0 - loss / nominal_area < MIN_SECTION):
-                raise ValueError(f"the wire wears through (less than {MIN_SECTION:.0%} of its "
-                                 f"section left) before {count:g} passages: fewer passages or "
-                                 "a milder wear law")
         result = run_on_worn_wire(case, loss, nominal_area)
         if loss is None:
             loss = np.zeros(result["node_x"].size - 1)
