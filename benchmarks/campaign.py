@@ -48,6 +48,7 @@ def main() -> str:
         Campaign,
         campaign_report,
         load_campaign,
+        point_case,
         run_campaign,
     )
 
@@ -66,7 +67,7 @@ def main() -> str:
     runs = len(rows)
     stepping = sum(r["wall_s"] for r in rows)
     point = campaign.design_points[0]
-    case = base.run
+    case = point_case(base, point).run
     simulated = runs * case.n_steps * case.time_step
     entry = report[point.name]
     keys = ("S1", "S2", "S3", "Min3", "Max3", "M3", "Mnom")
