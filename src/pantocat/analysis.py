@@ -67,6 +67,11 @@ class SignalSet:
         The nominal run's force (n,) for a campaign, else None.
     section
         The evaluated section [from, to] of positions [m] of the source's case, if known.
+    height
+        Contact-point height [m] (members, n), if the source has it (a measured file's
+        ``height`` column); not filtered.
+    filter_order, zero_phase
+        The source case's statistics filter (EN 50317 defaults otherwise).
     """
 
     label: str
@@ -77,6 +82,9 @@ class SignalSet:
     supports: NDArray[np.float64] | None = None
     nominal: NDArray[np.float64] | None = None
     section: tuple[float, float] | None = None
+    height: NDArray[np.float64] | None = None
+    filter_order: int = FILTER_ORDER
+    zero_phase: bool = True
 
     @property
     def spacing(self) -> float:
@@ -105,9 +113,10 @@ def load_source(source: str | Path, columns: Mapping[str, str] | None = None,
 
         measured = read_measured(path, columns, scale, speed)
         v = (float(np.median(measured["speed"].values)) if "speed" in measured else speed)
+        height = measured["height"].values[None, :] if "height" in measured else None
         return SignalSet(path.stem, "measurement",
                          measured["position"].values + position_offset,
-                         measured["contact_force"].values[None, :], v)
+                         measured["contact_force"].values[None, :], v, height=height)
     raise CaseError("source", text, "a run directory (result.nc), a campaign directory "
                     "(signals.zarr, optionally DIR:POINT) or a .csv / .parquet measurement")
 
@@ -122,10 +131,12 @@ def _run_source(path: Path) -> SignalSet:
     position = result["position"].values
     time = result["time"].values
     speed = float(np.median(np.diff(position) / np.diff(time)))
-    section = case_from_dict(tomllib.loads(result.attrs["case_toml"])).statistics.section
+    settings = case_from_dict(tomllib.loads(result.attrs["case_toml"])).statistics
     return SignalSet(path.name, "simulation", position, result["contact_force"].values[None, :],
                      speed, np.asarray(result["support_position"].values, dtype=float),
-                     section=section)
+                     section=settings.section,
+                     height=result["contact_height"].values[:, 0][None, :],
+                     filter_order=settings.filter_order, zero_phase=settings.filter_zero_phase)
 
 
 def _campaign_source(path: Path, point: str | None) -> SignalSet:
@@ -143,10 +154,12 @@ def _campaign_source(path: Path, point: str | None) -> SignalSet:
     if not done.any():
         raise CaseError("source", f"{path}:{name}", "a design point with finished samples")
     nominal = np.asarray(signals["nominal_contact_force"].values, dtype=float)
+    height = np.asarray(signals["contact_height"].values, dtype=float)[done]
     return SignalSet(f"{path.name}:{name}", "simulation",
                      np.asarray(signals["position"].values, dtype=float), force[done],
                      case.run.speed, np.asarray(case.catenary.support_positions),
-                     None if np.isnan(nominal).any() else nominal, case.statistics.section)
+                     None if np.isnan(nominal).any() else nominal, case.statistics.section,
+                     height, case.statistics.filter_order, case.statistics.filter_zero_phase)
 
 
 def common_grid(sets: Sequence[SignalSet], spacing: float | None = None,
@@ -170,8 +183,11 @@ def on_grid(signal_set: SignalSet, grid: NDArray[np.float64]) -> SignalSet:
         return np.interp(grid, signal_set.position, y)
 
     nominal = None if signal_set.nominal is None else interp(signal_set.nominal)
+    height = (None if signal_set.height is None
+              else np.array([interp(h) for h in signal_set.height]))
     return replace(signal_set, position=grid,
-                   force=np.array([interp(f) for f in signal_set.force]), nominal=nominal)
+                   force=np.array([interp(f) for f in signal_set.force]), nominal=nominal,
+                   height=height)
 
 
 def lowpassed(signal_set: SignalSet, cutoff_hz: float | None, speed: float | None
@@ -182,9 +198,12 @@ def lowpassed(signal_set: SignalSet, cutoff_hz: float | None, speed: float | Non
     from pantocat.signals.filters import lowpass
 
     step = signal_set.spacing
-    own = signal_set.position[0] + step * np.arange(
-        int(np.floor((signal_set.position[-1] - signal_set.position[0]) / step + 1e-9)) + 1)
-    even = on_grid(signal_set, own)
+    if np.allclose(np.diff(signal_set.position), step, rtol=1e-9, atol=0):
+        even = signal_set  # already even (a simulation): keep its samples as they are
+    else:
+        own = signal_set.position[0] + step * np.arange(
+            int(np.floor((signal_set.position[-1] - signal_set.position[0]) / step + 1e-9)) + 1)
+        even = on_grid(signal_set, own)
     if cutoff_hz is None:
         return even
     v = signal_set.speed if signal_set.speed is not None else speed
@@ -195,7 +214,7 @@ def lowpassed(signal_set: SignalSet, cutoff_hz: float | None, speed: float | Non
     if spatial >= 0.5 / step:
         return even  # nothing above the cut-off to remove on this grid
     def filt(y: NDArray[np.float64]) -> NDArray[np.float64]:
-        return lowpass(y, 1.0 / step, spatial, FILTER_ORDER, True)
+        return lowpass(y, 1.0 / step, spatial, even.filter_order, even.zero_phase)
 
     nominal = None if even.nominal is None else filt(even.nominal)
     return replace(even, force=np.array([filt(f) for f in even.force]), nominal=nominal)
@@ -243,27 +262,27 @@ def speed_of(sets: Sequence[SignalSet]) -> float | None:
 # ---- the analyses --------------------------------------------------------------------------
 
 
-def cutoff_sweep_analysis(run: str | Path, cutoffs: Sequence[float], reference: float = 20.0
-                          ) -> dict[str, Any]:
-    """Seed 001 Fig 11-12 on a run: the contact force over its statistics section, filtered
-    like the standard statistics (order, zero phase) at each cut-off."""
-    import tomllib
-
-    from pantocat.io.case_file import case_from_dict
-    from pantocat.io.results import read_dataset
+def cutoff_sweep_analysis(source: SignalSet, cutoffs: Sequence[float],
+                          reference: float = STANDARD_CUTOFF_HZ,
+                          section: tuple[float, float] | None = None) -> dict[str, Any]:
+    """Seed 001 Fig 11-12: the contact force (the set's first member) low-passed at each
+    cut-off [Hz] like the standard statistics (the source case's filter order and phase),
+    statistics over ``section`` (default: the case's statistics section; a measurement's whole
+    record). Sampled in space, the force's rate in time is v / spacing."""
     from pantocat.signals.filters import cutoff_sweep
 
-    result = read_dataset(Path(run))
-    case = case_from_dict(tomllib.loads(result.attrs["case_toml"]))
-    settings = case.statistics
-    time = result["time"].values
-    position = result["position"].values
-    fs = 1.0 / float(np.median(np.diff(time)))
-    mask = (position >= settings.section[0]) & (position <= settings.section[1])
-    sweep = cutoff_sweep(result["contact_force"].values, fs, cutoffs, settings.filter_order,
-                         settings.filter_zero_phase, reference, mask)
-    return {"source": str(run), "reference_Hz": reference, "filter_order": settings.filter_order,
-            "zero_phase": settings.filter_zero_phase, "section_m": list(settings.section),
+    even = lowpassed(source, None, None)
+    if even.speed is None:
+        raise CaseError("speed", None, f"a speed for {source.label} (a measured speed column "
+                        "or --speed) to filter it at cut-offs in Hz")
+    stretch = section or source.section or (even.position[0], even.position[-1])
+    mask = (even.position >= stretch[0]) & (even.position <= stretch[1])
+    fs = even.speed / even.spacing
+    sweep = cutoff_sweep(even.force[0], fs, cutoffs, source.filter_order, source.zero_phase,
+                         reference, mask)
+    return {"source": source.label, "reference_Hz": reference,
+            "filter_order": source.filter_order, "zero_phase": source.zero_phase,
+            "section_m": [float(stretch[0]), float(stretch[1])],
             **{k: v.tolist() for k, v in sweep.items()}}
 
 
@@ -385,18 +404,24 @@ def coherence_analysis(simulations: Sequence[SignalSet], measurements: Sequence[
 def along_line_analysis(signal_set: SignalSet, half_window: float = 200.0,
                         max_lag: float = 200.0, cutoff_hz: float | None = STANDARD_CUTOFF_HZ,
                         section: tuple[float, float] | None = None) -> dict[str, Any]:
-    """Seed 000 Fig 14 and seed 003 Fig 12: local sigma / Fm in a ±``half_window`` m window and
-    the autocorrelation of the contact force against the lag [m], of the set's first member
-    (the whole record unless ``section`` is given: the window needs the line around it)."""
+    """Seed 000 Fig 14 and seed 003 Fig 11-12: local sigma / Fm in a ±``half_window`` m window
+    and the autocorrelation of the contact force and (where the source has it) of the contact
+    point's displacement against the lag [m], of the set's first member (the whole record
+    unless ``section`` is given: the window needs the line around it)."""
     from pantocat.signals.along_line import autocorrelation, local_sigma_over_mean
 
     grid, (g,) = prepared([signal_set], cutoff_hz, section or (-np.inf, np.inf))
-    lag, r = autocorrelation(g.force[0], float(grid[1] - grid[0]), max_lag)
-    return {"source": signal_set.label, "half_window_m": half_window, "cutoff_Hz": cutoff_hz,
-            "position_m": grid.tolist(),
-            "local_sigma_over_mean": local_sigma_over_mean(g.force[0], grid,
-                                                           half_window).tolist(),
-            "lag_m": lag.tolist(), "autocorrelation": r.tolist()}
+    spacing = float(grid[1] - grid[0])
+    lag, r = autocorrelation(g.force[0], spacing, max_lag)
+    out = {"source": signal_set.label, "half_window_m": half_window, "cutoff_Hz": cutoff_hz,
+           "position_m": grid.tolist(),
+           "local_sigma_over_mean": local_sigma_over_mean(g.force[0], grid,
+                                                          half_window).tolist(),
+           "lag_m": lag.tolist(), "autocorrelation": r.tolist()}
+    if g.height is not None:  # seed 003 Fig 11: the contact point's displacement
+        out["displacement_autocorrelation"] = autocorrelation(g.height[0], spacing,
+                                                              max_lag)[1].tolist()
+    return out
 
 
 def write_json(data: dict[str, Any], path: Path) -> None:

@@ -205,12 +205,12 @@ def _analyze_parser(sub: Any) -> None:
 
     sweep = kinds.add_parser("cutoff-sweep", help="statistics against the low-pass cut-off "
                              "(seed 001 Fig 11-12)")
-    sweep.add_argument("run", type=Path, help="run directory")
+    sweep.add_argument("source", help="source (a set's first member is used)")
     sweep.add_argument("--cutoffs", default="10:100:5", metavar="FROM:TO:STEP",
                        help="cut-offs [Hz] (10:100:5)")
     sweep.add_argument("--reference", type=float, default=20.0,
                        help="cut-off the changes are relative to [Hz] (20)")
-    common(sweep, measured=False)
+    common(sweep)
     sweep.set_defaults(handler=_cmd_analyze)
 
     spectrum = kinds.add_parser("spectrum", help="PSD along the line and the spectrum of "
@@ -515,22 +515,22 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     output: Path = args.output
     kind = args.analysis
     extra: dict[str, Any] = {}
-    if kind != "cutoff-sweep":
-        columns = _pairs(args.columns, "--columns", number=False)
-        scale = _pairs(args.scale, "--scale", number=True)
-        speed = None if args.speed is None else args.speed / 3.6
-        if args.speed is not None and not args.speed > 0:
-            raise CaseError("--speed", args.speed, "> 0 km/h")
-        if not args.raw and not args.cutoff > 0:
-            raise CaseError("--cutoff", args.cutoff, "> 0 Hz (or --raw)")
-        if args.section is not None and not args.section[0] < args.section[1]:
-            raise CaseError("--section", args.section, "FROM < TO")
-        options: dict[str, Any] = {
-            "cutoff_hz": None if args.raw else args.cutoff,
-            "section": None if args.section is None else tuple(args.section)}
+    columns = _pairs(args.columns, "--columns", number=False)
+    scale = _pairs(args.scale, "--scale", number=True)
+    speed = None if args.speed is None else args.speed / 3.6
+    if args.speed is not None and not args.speed > 0:
+        raise CaseError("--speed", args.speed, "> 0 km/h")
+    if not args.raw and not args.cutoff > 0:
+        raise CaseError("--cutoff", args.cutoff, "> 0 Hz (or --raw)")
+    if args.section is not None and not args.section[0] < args.section[1]:
+        raise CaseError("--section", args.section, "FROM < TO")
+    options: dict[str, Any] = {
+        "cutoff_hz": None if args.raw else args.cutoff,
+        "section": None if args.section is None else tuple(args.section)}
 
-        def load(source: str) -> analysis.SignalSet:
-            return analysis.load_source(source, columns, scale, speed, args.position_offset)
+    def load(source: str) -> analysis.SignalSet:
+        return analysis.load_source(source, columns, scale, speed, args.position_offset)
+
     if kind == "cutoff-sweep":
         try:
             lo, hi, step = (float(v) for v in args.cutoffs.split(":"))
@@ -539,7 +539,8 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         if not (0 < lo <= hi and step > 0):
             raise CaseError("--cutoffs", args.cutoffs, "0 < FROM <= TO and STEP > 0")
         cutoffs = list(np.arange(lo, hi + 0.5 * step, step))
-        data = analysis.cutoff_sweep_analysis(args.run, cutoffs, args.reference)
+        data = analysis.cutoff_sweep_analysis(load(args.source), cutoffs, args.reference,
+                                              options["section"])
         figure = plots.plot_cutoff_sweep
     elif kind == "spectrum":
         nominal = None if args.nominal is None else load(args.nominal)

@@ -169,6 +169,11 @@ def test_spectrum_and_along_line_commands(run_dir: Path, tmp_path: Path) -> None
     along = json.loads((out / "along_line.json").read_text())
     assert along["lag_m"][-1] == pytest.approx(130.0, abs=0.2)
     assert along["autocorrelation"][0] == pytest.approx(1.0)
+    # the contact point's displacement repeats with the span (seed 003 Fig 11)
+    displacement = np.array(along["displacement_autocorrelation"])
+    lag = np.array(along["lag_m"])
+    assert displacement[np.argmin(np.abs(lag - 60.0))] > displacement[np.argmin(
+        np.abs(lag - 30.0))]
     assert all(0 < v < 1 for v in along["local_sigma_over_mean"])
 
 
@@ -186,3 +191,19 @@ def test_bad_analyze_arguments_exit_2(run_dir: Path, tmp_path: Path, arguments: 
                  .replace("m.csv", str(tmp_path / "m.csv")) for a in arguments]
     assert main(["analyze", *arguments]) == 2
     assert "error" in capsys.readouterr().err.lower()
+
+
+def test_cutoff_sweep_of_a_measured_file(run_dir: Path, tmp_path: Path,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    """A measurement sampled in distance is swept at its speed (v / spacing in time)."""
+    path = _measured_csv(run_dir, tmp_path / "m.csv")
+    out = tmp_path / "sweep"
+    assert main(["analyze", "cutoff-sweep", str(path), "--columns",
+                 "position=km,contact_force=F_N", "--scale", "position=1000", "--speed",
+                 "250", "--cutoffs", "10:40:10", "--section", "240", "390", "-o", str(out),
+                 "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["relative_std"][1] == 0.0 and data["std"][3] > data["std"][0]
+    # without a speed the cut-offs in Hz cannot be placed on a record in metres
+    assert main(["analyze", "cutoff-sweep", str(path), "--columns",
+                 "position=km,contact_force=F_N", "-o", str(out)]) == 2

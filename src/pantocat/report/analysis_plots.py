@@ -137,12 +137,15 @@ def plot_along_line(data: dict[str, Any], path: Path, span: float | None = None)
                   f"({filtered})")
     if data.get("cutoff_Hz") == 20.0:
         top.legend(fontsize=8)
-    bottom.plot(data["lag_m"], data["autocorrelation"], color="C1")
+    bottom.plot(data["lag_m"], data["autocorrelation"], color="C1", label="contact force")
+    if "displacement_autocorrelation" in data:
+        bottom.plot(data["lag_m"], data["displacement_autocorrelation"], color="C2",
+                    label="contact-point displacement")
     if span is not None:
         for k in range(1, int(max(data["lag_m"]) // span) + 1):
             bottom.axvline(k * span, color="0.6", ls=":", lw=0.8,
                            label="span multiples" if k == 1 else None)
-        bottom.legend(fontsize=8)
+    bottom.legend(fontsize=8)
     bottom.axhline(0.0, color="0.7", lw=0.8)
     bottom.set_xlabel("lag [m]")
     bottom.set_ylabel("autocorrelation [-]")
