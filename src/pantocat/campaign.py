@@ -67,6 +67,7 @@ from pydantic import ValidationError, field_validator, model_validator
 from pantocat.errors import CaseError, CaseErrors, PantocatError
 from pantocat.model._base import FrozenModel, quantity
 from pantocat.model.case import Case, replace
+from pantocat.model.vehicle import Track
 
 PARTS_DIR = "parts"
 STATISTICS_FILE = "statistics.parquet"
@@ -124,18 +125,22 @@ _KIND_FIELDS = {
     "height_spectrum": {"psd"},
     "aerodynamic": {"psd", "mean_force_interval"},
     "wear": {"wear_law", "passages", "nominal_area_mm2", "smoothing_m"},
+    "track_irregularity": {"spectrum", "track_class", "disturbance", "vehicle", "track",
+                           "wavelength_band"},
 }
 
 
 class Irregularity(FrozenModel):
     """What varies from sample to sample (each kind takes only its own fields)."""
 
-    kind: Literal["installation", "height_spectrum", "aerodynamic", "wear"] = quantity(
+    kind: Literal["installation", "height_spectrum", "aerodynamic", "wear",
+                  "track_irregularity"] = quantity(
         unit="-", description="installation: dropper-length and mast-height errors (seed 002); "
         "height_spectrum: contact-wire heights from a spatial PSD (seed 000 §3.1); "
         "aerodynamic: a random force on the pantograph from a PSD in time and/or a random "
         "mean force (seed 000 §2.3, §3.3); wear: the contact wire worn over its life by the "
-        "force of the runs (seed 000 §3.2).")
+        "force of the runs (seed 000 §3.2); track_irregularity: a random track profile under "
+        "the vehicle, whose roof drives the pantograph base (seed 003).")
     level: int | None = quantity(None, unit="-", description="installation: seed 002 level "
                                  "1, 2 or 3.", ge=1, le=3)
     sigma_dropper_m: float | None = quantity(None, unit="m", description="installation: sigma "
@@ -160,12 +165,31 @@ class Irregularity(FrozenModel):
     smoothing_m: float | None = quantity(None, unit="m", description="wear: length the "
                                          "per-passage profile is averaged over (default v/f_c; "
                                          "see wear_iterations).", gt=0, le=100)
+    spectrum: Literal["seed003", "fra", "german"] | None = quantity(
+        None, unit="-", description="track_irregularity: the track PSD, seed 003 eq 1 and Table "
+        "7 (default), the FRA classes or the German high-speed spectrum "
+        "(pantocat.vehicle.irregularity).")
+    track_class: int | None = quantity(None, unit="-", description="track_irregularity: "
+                                       "quality class 1 (worst) to 6 (best) of seed003 / fra "
+                                       "(a design point may set its own).", ge=1, le=6)
+    disturbance: Literal["low", "high"] | None = quantity(None, unit="-", description=(
+        "track_irregularity, german: low (default) or high disturbance."))
+    vehicle: str | None = quantity(None, unit="-", description="track_irregularity: catalog "
+                                   "vehicle (default ave-s103).")
+    track: Track | None = quantity(None, unit="-", description="track_irregularity: the track "
+                                   "(default: seed 003 Table 6 rails on an elastic "
+                                   "foundation).")
+    wavelength_band: tuple[float, float] | None = quantity(
+        None, unit="m", description="track_irregularity: shortest and longest wavelength of "
+        "the profiles (default 1.5-300 m).")
 
     @model_validator(mode="after")
     def _complete(self) -> Irregularity:
         given = {name for name in ("level", "sigma_dropper_m", "sigma_mast_m", "psd",
                                    "mean_force_interval", "wear_law", "passages",
-                                   "nominal_area_mm2", "smoothing_m")
+                                   "nominal_area_mm2", "smoothing_m", "spectrum",
+                                   "track_class", "disturbance", "vehicle", "track",
+                                   "wavelength_band")
                  if getattr(self, name) is not None}
         foreign = sorted(given - _KIND_FIELDS[self.kind])
         if foreign:
@@ -197,7 +221,24 @@ class Irregularity(FrozenModel):
                        if getattr(self, name) is None]
             if missing:
                 raise ValueError(f"wear needs {' and '.join(missing)}")
+        elif self.kind == "track_irregularity":
+            if self.spectrum == "german" and self.track_class is not None:
+                raise ValueError("the german spectrum has no classes (it takes disturbance)")
+            if self.disturbance is not None and self.spectrum != "german":
+                raise ValueError("disturbance is for spectrum = 'german'")
+            band = self.wavelength_band
+            if band is not None and not 0.1 <= band[0] < band[1] <= 5000:
+                raise ValueError("wavelength_band must be [short, long] with 0.1 <= short < "
+                                 "long <= 5000 m")
+            if self.vehicle is not None:
+                from pantocat import catalog
+
+                catalog.get(self.vehicle, "vehicle", "irregularity.vehicle")
         return self
+
+    @property
+    def spectrum_name(self) -> str:
+        return self.spectrum or "seed003"
 
 
 class DesignPoint(FrozenModel):
@@ -209,6 +250,9 @@ class DesignPoint(FrozenModel):
                                        le=600)
     static_force: float | None = quantity(None, unit="N", description="Pantograph static "
                                           "force (the mean force of seed 000 §5).", gt=0, le=1000)
+    track_class: int | None = quantity(None, unit="-", description="track_irregularity: this "
+                                       "point's track quality class 1-6 (instead of the "
+                                       "irregularity's).", ge=1, le=6)
 
 
 class MeanForceLimits(FrozenModel):
@@ -265,6 +309,28 @@ class Campaign(FrozenModel):
         if len(set(names)) != len(names):
             raise ValueError("design point names must be unique (ignoring case)")
         return points
+
+    @model_validator(mode="after")
+    def _track_classes(self) -> Campaign:
+        irr = self.irregularity
+        for point in self.design_points:
+            if point.track_class is not None and irr.kind != "track_irregularity":
+                raise ValueError(f"design point {point.name}: track_class is for the "
+                                 "track_irregularity kind")
+            if (irr.kind == "track_irregularity" and irr.spectrum_name != "german"
+                    and point.track_class is None and irr.track_class is None):
+                raise ValueError(f"design point {point.name}: the {irr.spectrum_name} "
+                                 "spectrum needs a track_class (1-6) here or in "
+                                 "[irregularity]")
+            if irr.spectrum_name == "german" and point.track_class is not None:
+                raise ValueError(f"design point {point.name}: the german spectrum has no "
+                                 "classes")
+        return self
+
+    def track_class(self, point: DesignPoint) -> int | None:
+        """The track quality class of a design point (track_irregularity kind)."""
+        return point.track_class if point.track_class is not None else (
+            self.irregularity.track_class)
 
     def passages(self, index: int) -> float:
         """Wear kind: passages of the wire sample ``index`` runs on (0 for the nominal)."""
@@ -363,8 +429,10 @@ def aerodynamic_force(irregularity: Irregularity, n: int, time_step: float,
 
 
 def _simulate(campaign: Campaign, base: Case, point: DesignPoint, index: int,
-              wear_loss: NDArray[np.float64] | None) -> tuple[Case, Any, dict[str, Any]]:
-    """Run sample ``index`` of ``point``: (its case, its result dataset, extra row fields)."""
+              wear_loss: NDArray[np.float64] | None
+              ) -> tuple[Case, Any, dict[str, Any], dict[str, NDArray[np.float64]]]:
+    """Run sample ``index`` of ``point``: (its case, its result dataset, extra row fields,
+    extra signals)."""
     from pantocat.dynamics.simulate import integrate, prepare, to_dataset
     from pantocat.variability.geometry import (
         UNCERTAINTY_LEVELS,
@@ -376,11 +444,14 @@ def _simulate(campaign: Campaign, base: Case, point: DesignPoint, index: int,
     case = point_case(base, point)
     irr = campaign.irregularity
     extra: dict[str, Any] = {}
+    signals: dict[str, NDArray[np.float64]] = {}
     if irr.kind == "wear":
         assert irr.nominal_area_mm2 is not None
         extra["passages"] = campaign.passages(index)
-        return case, run_on_worn_wire(case, wear_loss, irr.nominal_area_mm2), extra
-    aero = None
+        return case, run_on_worn_wire(case, wear_loss, irr.nominal_area_mm2), extra, signals
+    aero = motion = None
+    if irr.kind == "track_irregularity":
+        extra["track_class"] = campaign.track_class(point)
     if index != NOMINAL:
         rng = sample_rng(campaign, index)
         element = case.run.element_length
@@ -395,13 +466,46 @@ def _simulate(campaign: Campaign, base: Case, point: DesignPoint, index: int,
             geometry = spectrum_geometry(case.catenary, element,
                                          (irr.psd.frequency, irr.psd.value), rng)
             case = replace(case, **{"catenary.measured_geometry": geometry.model_dump()})
+        elif irr.kind == "track_irregularity":
+            excitation = _track_excitation(campaign, case, point, rng)
+            motion = (excitation.displacement, excitation.velocity)
+            extra.update(wheel_load_ratio=excitation.wheel_load_ratio,
+                         roof_rms_mm=float(excitation.displacement[:, 0].std() * 1e3),
+                         profile_rms_mm=float(excitation.profile.std() * 1e3))
+            signals = {"track_profile": excitation.profile,
+                       "roof_displacement": excitation.displacement[:, 0]}
         else:
             aero, offset = aerodynamic_force(irr, case.run.n_steps + 1, case.run.time_step, rng)
             if irr.mean_force_interval is not None:
                 extra["aerodynamic_offset_N"] = offset
-    prepared = prepare(case, aerodynamic_force=aero)
+    prepared = prepare(case, aerodynamic_force=aero, base_motion=motion)
     rec, wall = integrate(prepared)
-    return case, to_dataset(prepared, rec, wall), extra
+    return case, to_dataset(prepared, rec, wall), extra, signals
+
+
+DEFAULT_VEHICLE = "ave-s103"
+"""The track_irregularity kind's vehicle unless the campaign names another."""
+
+
+def _track_excitation(campaign: Campaign, case: Case, point: DesignPoint,
+                      rng: np.random.Generator) -> Any:
+    """The base motion of one track profile (:func:`pantocat.vehicle.study.base_motion`).
+
+    Every class draws sample i's random phases from the same generator (child i), so the
+    profiles of one sample differ between classes only by the factor sqrt(A) of seed 003
+    Table 7 (the classes share w1 and w2): a paired design, as the design points of the
+    other kinds are."""
+    from pantocat import catalog
+    from pantocat.model.vehicle import Vehicle
+    from pantocat.vehicle.irregularity import DEFAULT_BAND
+    from pantocat.vehicle.study import base_motion, spectrum
+
+    irr = campaign.irregularity
+    vehicle = Vehicle.model_validate(catalog.get(irr.vehicle or DEFAULT_VEHICLE, "vehicle",
+                                                 "irregularity.vehicle").data)
+    psd = spectrum(irr.spectrum_name, campaign.track_class(point), irr.disturbance or "low")
+    return base_motion(case, vehicle, irr.track or Track(), psd, rng,
+                       irr.wavelength_band or DEFAULT_BAND)
 
 
 def run_one(campaign: Campaign, base: Case, point: DesignPoint, index: int,
@@ -426,17 +530,29 @@ def _run_sample(campaign: Campaign, base: Case, point: DesignPoint, index: int,
     start = time.perf_counter()
     signals = result = None
     try:
-        case, result, extra = _simulate(campaign, base, point, index, wear_loss)
+        case, result, extra, more = _simulate(campaign, base, point, index, wear_loss)
         row.update(extra)
         row.update(contact_force_statistics(result, case.statistics).to_dict())
+        row.update(contact_displacement_statistics(result, case.statistics.section))
         signals = {"contact_force": result["contact_force"].values,
-                   "contact_height": result["contact_height"].values[:, 0]}
+                   "contact_height": result["contact_height"].values[:, 0], **more}
     except Exception as exc:  # a failing sample is recorded, the campaign goes on
         row["error"] = (str(exc) if isinstance(exc, PantocatError)
                         else f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}")
         result = None
     row["wall_s"] = time.perf_counter() - start
     return row, signals, result
+
+
+def contact_displacement_statistics(result: Any, section: tuple[float, float]
+                                    ) -> dict[str, float]:
+    """Range (peak to peak) and standard deviation [mm] of the leading pantograph's contact
+    point height over ``section`` (seed 003 Fig 6-7)."""
+    position = result["position"].values
+    inside = (position >= section[0]) & (position <= section[1])
+    height = result["contact_height"].values[inside, 0]
+    return {"contact_displacement_range_mm": float(np.ptp(height) * 1e3),
+            "contact_displacement_std_mm": float(height.std() * 1e3)}
 
 
 def _part_path(directory: Path, point: str, index: int) -> Path:
@@ -499,10 +615,15 @@ def _create_signal_store(output: Path, campaign: Campaign, base: Case) -> None:
                                        dimension_names=(dim,), overwrite=True)
             array[:] = values
             array.attrs.update({"units": unit, "complete": True})
-        for name, unit in (("contact_force", "N"), ("contact_height", "m")):
+        names = [("contact_force", "N", True), ("contact_height", "m", True)]
+        if campaign.irregularity.kind == "track_irregularity":
+            names += [("track_profile", "m", False), ("roof_displacement", "m", False)]
+        for name, unit, with_nominal in names:
             for prefix, shape, chunks, dims in (
                     ("", (campaign.samples, n), (1, n), ("sample", "time")),
                     ("nominal_", (n,), (n,), ("time",))):
+                if prefix and not with_nominal:
+                    continue
                 if prefix + name in group:
                     continue  # created whole by one call: it holds finished samples' chunks
                 array = group.create_array(prefix + name, shape=shape, chunks=chunks,
@@ -518,6 +639,8 @@ def _write_signals(output: Path, point: str, index: int,
 
     for name, values in signals.items():
         if index == NOMINAL:
+            if name not in ("contact_force", "contact_height"):
+                continue  # the nominal run has no track profile or roof motion
             zarr.open_array(output / SIGNALS_STORE / point / f"nominal_{name}",
                             mode="r+")[:] = values.astype(np.float32)
         else:
@@ -844,6 +967,12 @@ def campaign_report(output: Path | str) -> dict[str, dict[str, Any]]:
                                 "Fm_minus_3sigma_N": nominal["mean_N"] - 3 * nominal["std_N"],
                                 "sigma_over_Fm": nominal["std_N"] / nominal["mean_N"]}
         report[name] = entry
+    if campaign.irregularity.kind == "track_irregularity":
+        for name, (good, nominal, _) in points.items():
+            if good:
+                point = next(p for p in campaign.design_points if p.name == name)
+                report[name]["track"] = _track_summary(output, campaign, cases[name], point,
+                                                       good, nominal)
     ratio = {name: _ratios(good) for name, (good, _, _) in points.items()}
     for name in report:
         report[name]["correlation"] = {}
@@ -854,6 +983,88 @@ def campaign_report(output: Path | str) -> dict[str, dict[str, Any]]:
                                              [ratio[other][i] for i in common])
                 report[name]["correlation"][other] = None if r != r else r
     return report
+
+
+TRACK_QUANTITIES = ("contact_displacement_range_mm", "contact_displacement_std_mm", "max_N",
+                    "min_N", "std_N")
+"""The box-plot quantities of a track-irregularity study (seed 003 Figs 6-10): contact-point
+displacement range and standard deviation [mm], contact force maximum, minimum and standard
+deviation [N] (the standard statistics: actual extremes, filtered sigma)."""
+COHERENCE_SKIP_M = 100.0
+"""Metres after a run's start left out of the profile coherence (the base motion fades in)."""
+
+
+def _box(values: list[float]) -> dict[str, float]:
+    a = np.asarray(values, dtype=float)
+    q1, median, q3 = np.percentile(a, [25, 50, 75])
+    return {"min": float(a.min()), "q1": float(q1), "median": float(median), "q3": float(q3),
+            "max": float(a.max()), "mean": float(a.mean())}
+
+
+def _track_summary(output: Path, campaign: Campaign, case: Case, point: DesignPoint,
+                   good: list[dict[str, Any]], nominal: dict[str, Any] | None
+                   ) -> dict[str, Any]:
+    """Seed 003 §5 for one design point: box-plot statistics of :data:`TRACK_QUANTITIES`
+    with the reference without irregularity and the median's change from it, the wheel-load
+    ratio, and the mean coherence of the track profile under the pantograph with the contact
+    force and with the contact point's displacement (:func:`profile_coherence`)."""
+    summary: dict[str, Any] = {"track_class": campaign.track_class(point),
+                               "spectrum": campaign.irregularity.spectrum_name}
+    for key in TRACK_QUANTITIES:
+        box: dict[str, Any] = _box([r[key] for r in good])
+        if nominal is not None and nominal.get(key) is not None:
+            box["nominal"] = nominal[key]
+            box["median_change"] = (box["median"] / nominal[key] - 1.0 if nominal[key]
+                                    else None)
+        summary[key] = box
+    summary["wheel_load_ratio_max"] = max(r["wheel_load_ratio"] for r in good)
+    summary["roof_rms_mm"] = _box([r["roof_rms_mm"] for r in good])
+    summary["profile_rms_mm"] = _box([r["profile_rms_mm"] for r in good])
+    if campaign.signals:
+        coherence = profile_coherence(output, point.name, case)
+        if coherence is not None:
+            summary["coherence"] = coherence
+    return summary
+
+
+def profile_coherence(output: Path, point: str, case: Case) -> dict[str, Any] | None:
+    """Coherence (seed 000 eq 4.1-4.3, segments of one median span centred on the posts) of the
+    track profile under the pantograph base with the contact force and with the contact
+    point's displacement (seed 003 Figs 13-14), averaged over the stored samples, from
+    :data:`COHERENCE_SKIP_M` after the start to the end of the run; with the mean over
+    0-20 Hz. None without finished samples or when fewer than two segments fit."""
+    from pantocat.signals.coherence import coherence, mean_coherence, post_segments
+
+    signals = load_signals(output, point)
+    profile = np.asarray(signals["track_profile"].values, dtype=float)
+    done = ~np.isnan(profile).any(axis=1)
+    if not done.any():
+        return None
+    position = np.asarray(signals["position"].values, dtype=float)
+    keep = position >= position[0] + COHERENCE_SKIP_M
+    x = position[keep]
+    spacing = float(np.median(np.diff(x)))
+    fs = 1.0 / float(np.median(np.diff(signals["time"].values)))
+    supports = np.asarray(case.catenary.support_positions)
+    span = float(np.median(np.diff(supports)))
+    curves: dict[str, list[NDArray[np.float64]]] = {"contact_force": [], "contact_height": []}
+    frequency = np.zeros(0)
+    try:
+        for i in np.flatnonzero(done):
+            base = post_segments(profile[i, keep], x, supports, span, spacing)
+            for name in curves:
+                values = np.asarray(signals[name].values[i], dtype=float)[keep]
+                frequency, gamma = coherence(base, post_segments(values, x, supports, span,
+                                                                 spacing), fs)
+                curves[name].append(gamma)
+    except ValueError:  # fewer than two post segments fit in the run
+        return None
+    out: dict[str, Any] = {"frequency_Hz": frequency.tolist(), "samples": int(done.sum())}
+    for name, values in curves.items():
+        mean = np.mean(values, axis=0)
+        out[name] = mean.tolist()
+        out[f"{name}_mean_0_20_Hz"] = mean_coherence(frequency, mean, (0.0, 20.0))
+    return out
 
 
 def campaign_figures(output: Path | str) -> list[Path]:
@@ -871,4 +1082,11 @@ def campaign_figures(output: Path | str) -> list[Path]:
     campaign, _ = _stored_campaign(output)
     report = campaign_report(output)
     sweep = plot_speed_sweep(report, campaign.mean_force_limits, output / "figures")
-    return written + ([sweep] if sweep is not None else [])
+    written += [sweep] if sweep is not None else []
+    if campaign.irregularity.kind == "track_irregularity":
+        from pantocat.report.plots import plot_track_study
+
+        values = {name: {key: [r[key] for r in good] for key in TRACK_QUANTITIES}
+                  for name, (good, _, _) in points.items() if good}
+        written += plot_track_study(values, report, output / "figures")
+    return written

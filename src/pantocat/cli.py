@@ -637,6 +637,29 @@ def _print_campaign(report: dict[str, dict[str, Any]], as_json: bool) -> None:
               f"{entry['failed']:>6} " + " ".join(cells))
     print("Fm: mean over the samples [N]; Fm-3s min: the lowest Fm - 3 sigma [N]; limits: every "
           "sample's Fm within the mean-force limit curves and Fm - 3 sigma > 0")
+    tracks = {name: entry["track"] for name, entry in report.items() if "track" in entry}
+    if tracks:
+        from pantocat.campaign import TRACK_QUANTITIES
+
+        heads = ("disp range mm", "disp sigma mm", "max N", "min N", "sigma N")
+        print("\ntrack irregularity: median over the samples (change from the line without "
+              "irregularity)")
+        print(f"{'design point':<16} {'class':>5} " + " ".join(f"{h:>17}" for h in heads)
+              + f" {'coh F':>6} {'coh z':>6}")
+        for name, track in tracks.items():
+            cells = []
+            for key in TRACK_QUANTITIES:
+                box = track[key]
+                change = box.get("median_change")
+                cells.append(f"{box['median']:8.2f} ({100 * change:+5.1f}%)" if change is not None
+                             else f"{box['median']:17.2f}")
+            coherence = track.get("coherence", {})
+            coh = [coherence.get(f"{k}_mean_0_20_Hz") for k in ("contact_force", "contact_height")]
+            cells += [f"{v:6.2f}" if v is not None else f"{'n/a':>6}" for v in coh]
+            cls = track["track_class"] if track["track_class"] is not None else "-"
+            print(f"{name:<16} {cls!s:>5} " + " ".join(cells))
+        print("coh F, coh z: mean coherence 0-20 Hz of the track profile with the contact force "
+              "and the contact-point displacement")
 
 
 def _load_pantograph(name: str) -> Any:

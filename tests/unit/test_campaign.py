@@ -553,3 +553,56 @@ def test_an_off_centre_mean_force_interval_is_refused(tmp_path: Path) -> None:
                             'kind = "aerodynamic"\nmean_force_interval = [83.0, 109.0]')
     with pytest.raises(CaseErrors, match="centred on 0"):
         load_campaign(_files(tmp_path, text))
+
+
+TRACK = CAMPAIGN.replace('kind = "installation"\nlevel = 2', 'kind = "track_irregularity"').replace(
+    'name = "v250"\n', 'name = "v250"\ntrack_class = 1\n').replace(
+    'speed_kmh = 280.0\n', 'track_class = 6\n').replace(
+    "samples = 4", "samples = 2")
+
+
+def test_a_track_irregularity_campaign_drives_the_pantograph_base(tmp_path: Path) -> None:
+    """Seed 003: each sample's track profile under the vehicle moves the pantograph base; the
+    classes share each sample's random phases, so at one speed their profiles differ by
+    sqrt(A1 / A6)."""
+    import numpy as np
+
+    from pantocat.campaign import load_signals
+
+    campaign, case = load_campaign(_files(tmp_path, TRACK))
+    out = tmp_path / "out"
+    run_campaign(campaign, case, out, workers=1)
+    rows = {(r["design_point"], r["sample"]): r for r in _rows(out)}
+    assert len(rows) == 6 and all(r["error"] is None for r in rows.values())
+    assert rows[("v250", 0)]["track_class"] == 1 and rows[("v280", 1)]["track_class"] == 6
+    ratio = rows[("v250", 0)]["profile_rms_mm"] / rows[("v280", 0)]["profile_rms_mm"]
+    assert ratio == pytest.approx(np.sqrt(15.53 / 0.98), rel=1e-6)
+    assert rows[("v250", 0)]["roof_rms_mm"] > 1.0  # millimetres of roof motion
+    # the runs differ from the line without irregularity
+    assert rows[("v250", 0)]["std_N"] != rows[("v250", NOMINAL)]["std_N"]
+    signals = load_signals(out, "v250")
+    assert signals["track_profile"].shape[0] == 2
+    assert np.abs(signals["roof_displacement"].values[0]).max() > 1e-3
+    entry = campaign_report(out)["v250"]["track"]
+    assert entry["track_class"] == 1
+    for key in ("contact_displacement_range_mm", "max_N", "min_N", "std_N"):
+        box = entry[key]
+        assert box["min"] <= box["q1"] <= box["median"] <= box["q3"] <= box["max"]
+        assert box["nominal"] == rows[("v250", NOMINAL)][key]
+    assert main(["campaign-report", str(out)]) == 0
+
+
+@pytest.mark.parametrize(("text", "match"), [
+    (TRACK.replace("track_class = 1\n", ""), "track_class"),
+    (TRACK.replace('kind = "track_irregularity"',
+                   'kind = "track_irregularity"\nspectrum = "german"'), "german"),
+    (TRACK.replace('kind = "track_irregularity"',
+                   'kind = "track_irregularity"\nvehicle = "tgv"'), "vehicle"),
+    (CAMPAIGN.replace('name = "v250"\n', 'name = "v250"\ntrack_class = 1\n'), "track_class"),
+    (TRACK.replace('kind = "track_irregularity"',
+                   'kind = "track_irregularity"\nwavelength_band = [300.0, 1.5]'),
+     "wavelength_band"),
+])
+def test_bad_track_campaigns_say_why(tmp_path: Path, text: str, match: str) -> None:
+    with pytest.raises(CaseErrors, match=match):
+        load_campaign(_files(tmp_path, text))

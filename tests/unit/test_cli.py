@@ -203,10 +203,11 @@ def test_catalog_list_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert set(by_name) >= CATALOG_NAMES
     for entry in entries:
         assert set(entry) == {"name", "kind", "title", "status"}
-        assert entry["kind"] in {"case", "catenary", "pantograph"}
+        assert entry["kind"] in {"case", "catenary", "pantograph", "vehicle"}
         assert entry["title"]
     assert by_name["benchmark-55m"]["kind"] == "case"
     assert by_name["en50318-2002-pantograph"]["kind"] == "pantograph"
+    assert by_name["ave-s103"]["kind"] == "vehicle"
 
 
 def test_catalog_show_prints_assumptions(capsys: pytest.CaptureFixture[str]) -> None:

@@ -1,9 +1,10 @@
 """Built-in catalog of catenaries, pantographs and complete cases.
 
 Every entry is a TOML data file in ``catalog/data`` with a ``[meta]`` table giving its kind
-(``case``, ``catenary`` or ``pantograph``), title, status, sources and the items that are assumed
-rather than taken from a source. The rest of the file is a case-file table that a case file can
-start from with ``base = "NAME"`` (see :mod:`pantocat.io.case_file`).
+(``case``, ``catenary``, ``pantograph`` or ``vehicle``), title, status, sources and the items
+that are assumed rather than taken from a source. The rest of the file is a case-file table that a
+case file can start from with ``base = "NAME"`` (see :mod:`pantocat.io.case_file`); a vehicle is a
+:class:`pantocat.model.vehicle.Vehicle` for track-irregularity campaigns.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from typing import Any, Literal
 
 from pantocat.errors import CaseError
 
-Kind = Literal["case", "catenary", "pantograph"]
+Kind = Literal["case", "catenary", "pantograph", "vehicle"]
 
 
 @dataclass(frozen=True)

@@ -172,3 +172,11 @@ def contact_receptance(pantograph: Pantograph, frequency: NDArray[np.float64], s
     h = pantograph_frequency_response(pantograph, frequency)
     return np.asarray(np.einsum("i,kij,j->k", weights, h[:, dofs][:, :, dofs], weights),
                       dtype=np.complex128)
+
+
+def rigid_translation(pantograph: Pantograph) -> NDArray[np.float64]:
+    """The DOF vector of the whole pantograph moved up by 1 m with its base: 1 on every heave
+    and chain mass, 0 on rolls and flexible modes (deformations). Its stiffness and damping
+    products are the forces a moving base puts on the pantograph (the base springs only)."""
+    return np.array([0.0 if ("roll" in name or "mode" in name) else 1.0
+                     for name in pantograph_dof_names(pantograph)])

@@ -266,7 +266,9 @@ def train_matrices(case: Case) -> tuple[NDArray[np.float64], NDArray[np.float64]
 
 def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem | None = None,
             contact_wire_offset: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
-            aerodynamic_force: NDArray[np.float64] | None = None) -> PreparedRun:
+            aerodynamic_force: NDArray[np.float64] | None = None,
+            base_motion: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+            ) -> PreparedRun:
     """Build the time-loop operators and the initial static equilibrium of ``case``.
 
     Parameters
@@ -327,6 +329,8 @@ def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem 
     if aerodynamic_force is not None:
         force_rows = _with_aerodynamic_force(case, force_p, aerodynamic_force)
         force_p = force_rows[0]
+    if base_motion is not None:
+        force_rows = _with_base_motion(case, force_rows, stiffness_p, damping_p, base_motion)
     s_p = coefficients.a0 * mass_p + (1 + coefficients.alpha) * (
         coefficients.a1 * damping_p + stiffness_p)
     s_p_inv = np.asarray(np.linalg.inv(s_p), dtype=np.float64)
@@ -374,6 +378,40 @@ def _with_aerodynamic_force(case: Case, force: NDArray[np.float64],
     for p in range(n_panto):
         table[:, p * n_dof + mass] += extra[:, p]
     return table
+
+
+def _with_base_motion(case: Case, force: NDArray[np.float64], stiffness: NDArray[np.float64],
+                      damping: NDArray[np.float64],
+                      motion: tuple[NDArray[np.float64], NDArray[np.float64]]
+                      ) -> NDArray[np.float64]:
+    """The external force table with each pantograph's base motion added (see
+    :func:`prepare`)."""
+    from pantocat.dynamics.pantograph import rigid_translation
+
+    n_panto = len(case.train.pantograph_distances)
+    rows = case.run.n_steps + 1
+    columns = []
+    for name, values in zip(("displacement", "velocity"), motion, strict=True):
+        table = np.asarray(values, dtype=float)
+        if table.ndim == 1:
+            table = np.repeat(table[:, None], n_panto, axis=1)
+        if table.shape != (rows, n_panto) or not np.isfinite(table).all():
+            raise ValueError(f"base_motion {name} must be finite with shape ({rows},) or "
+                             f"({rows}, {n_panto}), got {table.shape}")
+        columns.append(table)
+    displacement, velocity = columns
+    if np.any(np.abs(displacement[0]) > 1e-9) or np.any(np.abs(velocity[0]) > 1e-9):
+        raise ValueError("base_motion must start at rest (zero displacement and velocity at "
+                         "t = 0): the initial equilibrium is on a still roof")
+    t = rigid_translation(case.pantograph)
+    n_dof = t.size
+    out = np.repeat(force[:1], rows, axis=0) if force.shape[0] == 1 else force.copy()
+    for p in range(n_panto):
+        block = slice(p * n_dof, (p + 1) * n_dof)
+        k_t = stiffness[block, block] @ t
+        c_t = damping[block, block] @ t
+        out[:, block] += displacement[:, p:p + 1] * k_t[None] + velocity[:, p:p + 1] * c_t[None]
+    return out
 
 
 def _initial_state(prepared: PreparedRun) -> kernels.State:

@@ -182,3 +182,62 @@ def _spread_bars(axis: Any, x: np.ndarray, spreads: list[dict[str, float]], colo
                 lw=1.0)
     axis.vlines(x, [s["p05"] for s in spreads], [s["p95"] for s in spreads], color=colour,
                 lw=4.0, alpha=0.6)
+
+
+_TRACK_LABELS = {"contact_displacement_range_mm": "contact-point displacement range [mm]",
+                 "contact_displacement_std_mm": "contact-point displacement sigma [mm]",
+                 "max_N": "contact force maximum [N]", "min_N": "contact force minimum [N]",
+                 "std_N": "contact force sigma (20 Hz) [N]"}
+
+
+def plot_track_study(values: dict[str, dict[str, list[float]]],
+                     report: dict[str, dict[str, Any]], directory: Path) -> list[Path]:
+    """Seed 003 Figs 6-10 and 13-14 for a track-irregularity campaign: one box plot per
+    quantity over the design points (the classes), the reference without irregularity as a
+    long horizontal line per point; and the coherence of the track profile with the contact
+    force and the contact point's displacement per design point."""
+    directory.mkdir(parents=True, exist_ok=True)
+    names = list(values)
+    keys = list(_TRACK_LABELS)
+    fig, axes = plt.subplots(1, len(keys), figsize=(3.2 * len(keys), 4.2),
+                             constrained_layout=True)
+    labels = [f"class {report[n]['track']['track_class']}"
+              if report[n]["track"]["track_class"] is not None else n for n in names]
+    for ax, key in zip(axes, keys, strict=True):
+        ax.boxplot([values[n][key] for n in names], tick_labels=labels)
+        for k, name in enumerate(names):
+            nominal = report[name]["track"][key].get("nominal")
+            if nominal is not None:
+                ax.hlines(nominal, k + 0.6, k + 1.4, color="C3", lw=2.0,
+                          label="no track irregularity" if k == 0 else None)
+        ax.set_title(_TRACK_LABELS[key], fontsize=9)
+        ax.tick_params(axis="x", labelrotation=45, labelsize=8)
+    axes[0].legend(fontsize=8, loc="upper left")
+    fig.suptitle("track irregularity: the samples of each design point (boxes: quartiles, "
+                 "whiskers 1.5 IQR)")
+    boxes = directory / "track_boxplots.png"
+    fig.savefig(boxes, dpi=120)
+    plt.close(fig)
+    written = [boxes]
+    with_coherence = [n for n in names if "coherence" in report[n]["track"]]
+    if with_coherence:
+        fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 7), sharex=True,
+                                          constrained_layout=True)
+        for k, name in enumerate(with_coherence):
+            c = report[name]["track"]["coherence"]
+            f = np.asarray(c["frequency_Hz"])
+            top.plot(f, c["contact_height"], color=f"C{k}", label=labels[names.index(name)])
+            bottom.plot(f, c["contact_force"], color=f"C{k}", label=labels[names.index(name)])
+        top.set_ylabel("gamma², profile / contact displacement")
+        bottom.set_ylabel("gamma², profile / contact force")
+        bottom.set_xlabel("frequency [Hz]")
+        for axis in (top, bottom):
+            axis.set_xlim(0, 20)
+            axis.set_ylim(0, 1)
+            axis.legend(fontsize=8, ncols=3)
+        top.set_title("coherence of the track profile under the pantograph with the response")
+        path = directory / "track_coherence.png"
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        written.append(path)
+    return written

@@ -1,0 +1,223 @@
+"""Vehicle, track and track irregularity (issue 7, seed 003)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from pantocat import catalog
+from pantocat.model.vehicle import Track, Vehicle
+from pantocat.vehicle.dynamics import (
+    frequency_response,
+    roof_motion,
+    roof_receptance,
+    static_wheel_loads,
+    track_receptance,
+    vehicle_matrices,
+)
+from pantocat.vehicle.irregularity import (
+    fra_psd,
+    german_psd,
+    profile_variance,
+    seed003_psd,
+    track_profile,
+)
+from pantocat.vehicle.study import profile_window
+
+AVE = Vehicle.model_validate(catalog.get("ave-s103", "vehicle").data)
+
+
+def _frequencies(mass: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.sort(scipy.linalg.eigh(stiffness, mass, eigvals_only=True))) / (2 * np.pi)
+
+
+def test_ten_dof_frequencies_on_clamped_wheels_are_the_closed_forms() -> None:
+    """Wheelsets held: bounce and pitch of carbody and bogies decouple by symmetry into two
+    2-DOF systems and the bogies' pitch, whose frequencies are closed forms."""
+    mass, _, stiffness, wheels = vehicle_matrices(AVE)
+    body = np.setdiff1d(np.arange(10), wheels)
+    found = _frequencies(mass[np.ix_(body, body)], stiffness[np.ix_(body, body)])
+    v = AVE
+    k1, k2, half, a = (v.primary_stiffness, v.secondary_stiffness, v.bogie_spacing / 2,
+                       v.wheelbase / 2)
+    bounce = _frequencies(np.diag([v.carbody_mass, 2 * v.bogie_mass]),
+                          np.array([[2 * k2, -2 * k2], [-2 * k2, 2 * k2 + 4 * k1]]))
+    pitch = _frequencies(np.diag([v.carbody_pitch_inertia, 2 * v.bogie_mass]),
+                         np.array([[2 * k2 * half**2, -2 * k2 * half],
+                                   [-2 * k2 * half, 2 * k2 + 4 * k1]]))
+    bogie_pitch = np.sqrt(2 * k1 * a**2 / v.bogie_pitch_inertia) / (2 * np.pi)
+    expected = np.sort([*bounce, *pitch, bogie_pitch, bogie_pitch])
+    np.testing.assert_allclose(found, expected, rtol=1e-9)
+    # the carbody modes of a high-speed coach: about 1 Hz
+    assert 0.5 < found[0] < 1.5
+
+
+def test_static_wheel_loads_share_the_weight() -> None:
+    loads = static_wheel_loads(AVE)
+    weight = (AVE.carbody_mass + 2 * AVE.bogie_mass + 4 * AVE.wheelset_mass) * 9.81
+    np.testing.assert_allclose(loads, weight / 4, rtol=1e-9)
+    quarter = AVE.model_copy(update={"model": "quarter_car", "pantograph_position": 0.0})
+    q = static_wheel_loads(Vehicle.model_validate(quarter.model_dump()))
+    assert q == pytest.approx([(AVE.carbody_mass / 4 + AVE.bogie_mass / 2
+                                + AVE.wheelset_mass) * 9.81])
+
+
+def test_the_roof_follows_long_waves_and_is_isolated_from_short_ones() -> None:
+    omega = 2 * np.pi * np.array([1e-3, 0.05, 5.0, 30.0])
+    h_z, h_f = frequency_response(AVE, Track(), omega)
+    row = np.zeros(10)
+    row[0], row[1] = 1.0, AVE.pantograph_position
+    in_phase = np.abs(np.einsum("d,fdw->f", row, h_z))  # the same profile under every wheel
+    assert in_phase[0] == pytest.approx(1.0, abs=1e-5) and in_phase[1] == pytest.approx(1.0,
+                                                                                      abs=0.01)
+    assert in_phase[2] < 0.15 and in_phase[3] < 0.01  # isolated above the ~1 Hz carbody modes
+    assert np.abs(h_f[0]).max() < 1.0  # no force to follow a still profile
+
+
+def test_beam_receptance_matches_a_finite_difference_beam() -> None:
+    """The closed-form receptance of the infinite rail on a Kelvin foundation against a long
+    finite-difference beam (EI w'''' + (k + i w c - m w²) w = delta)."""
+    import scipy.sparse
+    import scipy.sparse.linalg
+
+    track = Track()
+    ei = 2 * track.rail_youngs_modulus * track.rail_second_moment
+    k = 2 * track.support_stiffness / track.sleeper_spacing
+    c = 2 * track.support_damping / track.sleeper_spacing
+    m = 2 * track.rail_mass_per_length
+    dx, n = 0.02, 6001  # 120 m of rail
+    for f in (0.0, 30.0, 150.0):
+        w = 2 * np.pi * f
+        main = 6 * ei / dx**4 + (k + 1j * w * c - m * w**2)
+        diagonals = [np.full(n, main), np.full(n - 1, -4 * ei / dx**4),
+                     np.full(n - 2, ei / dx**4)]
+        matrix = scipy.sparse.diags([diagonals[2], diagonals[1], diagonals[0], diagonals[1],
+                                     diagonals[2]], [-2, -1, 0, 1, 2], format="csc")
+        load = np.zeros(n, dtype=complex)
+        load[n // 2] = 1.0 / dx
+        deflection = scipy.sparse.linalg.spsolve(matrix, load)
+        closed = track_receptance(track, [0.0, 2.5], [w])[0]
+        assert deflection[n // 2] == pytest.approx(closed[0, 0], rel=2e-3)
+        assert deflection[n // 2 + 125] == pytest.approx(closed[0, 1], rel=2e-2, abs=1e-13)
+
+
+def test_a_sinusoidal_profile_drives_the_roof_like_the_time_integrated_vehicle() -> None:
+    """roof_motion (frequency domain, profile tapered in) against a direct time integration of
+    the same vehicle on rigid rails (scipy solve_ivp) over the same sinusoidal profile."""
+    from scipy.integrate import solve_ivp
+
+    vehicle = Vehicle.model_validate({**AVE.model_dump(), "contact_stiffness": 2e8,
+                                      "contact_damping": 2e5})
+    speed, dt, n = 50.0, 2e-3, 2500
+    x = np.arange(-100.0, 400.0, 0.05)
+    profile = 0.004 * np.sin(2 * np.pi * x / 40.0) * profile_window(x, 20.0, 150.0, 30.0)
+    motion = roof_motion(vehicle, None, x, profile, speed, 0.0, n, dt)
+    mass, damping, stiffness, wheels = vehicle_matrices(vehicle)
+    offsets = np.array(vehicle.wheel_positions) - vehicle.pantograph_position
+    b = np.zeros((10, 4))
+    b[wheels, np.arange(4)] = 1.0
+    k_all = stiffness + vehicle.contact_stiffness * b @ b.T
+    c_all = damping + vehicle.contact_damping * b @ b.T
+    slope = np.gradient(profile, x)
+    inverse = np.linalg.inv(mass)
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        z, v = y[:10], y[10:]
+        positions = speed * t + offsets
+        r = np.interp(positions, x, profile)
+        rdot = speed * np.interp(positions, x, slope)
+        force = b @ (vehicle.contact_stiffness * r + vehicle.contact_damping * rdot)
+        return np.concatenate([v, inverse @ (force - c_all @ v - k_all @ z)])
+
+    t = np.arange(n) * dt
+    sol = solve_ivp(rhs, (0, t[-1]), np.zeros(20), t_eval=t, method="Radau", rtol=1e-8,
+                    atol=1e-11)
+    roof = sol.y[0] + vehicle.pantograph_position * sol.y[1]
+    assert np.abs(roof).max() > 1e-3  # the roof does move
+    np.testing.assert_allclose(motion.displacement, roof, rtol=0, atol=2e-3 * np.abs(roof).max())
+    np.testing.assert_allclose(motion.profile, np.interp(speed * t, x, profile), atol=1e-12)
+
+
+def test_the_pantograph_barely_moves_the_roof() -> None:
+    """One-way coupling: 100 N at the pantograph base moves the roof by at most ~0.2 mm (at the
+    carbody bounce), against centimetres from a class-6 track at 300 km/h."""
+    omega = 2 * np.pi * np.linspace(0.1, 20.0, 400)
+    largest = np.abs(roof_receptance(AVE, omega, Track())).max()
+    assert largest * 100.0 < 5e-4
+    psd = lambda f: seed003_psd(f, 6)  # noqa: E731
+    assert largest * 100.0 < 0.05 * np.sqrt(profile_variance(psd))
+
+
+@pytest.mark.parametrize(("psd", "band"), [
+    (lambda f: seed003_psd(f, 3), (1.5, 300.0)),
+    (lambda f: fra_psd(f, 4), (1.5, 300.0)),
+    (lambda f: german_psd(f, "low"), (3.0, 150.0)),
+])
+def test_generated_profiles_have_the_target_psd(psd, band) -> None:  # type: ignore[no-untyped-def]
+    import scipy.signal
+
+    spacing = 0.25
+    estimates = []
+    variances = []
+    for seed in range(20):
+        z = track_profile(psd, 3000.0, spacing, np.random.default_rng(seed), band)
+        f, p = scipy.signal.welch(z, fs=1 / spacing, nperseg=2400)
+        estimates.append(p)
+        variances.append(z.var())
+    mean = np.mean(estimates, axis=0)
+    inside = (f > 2.0 / band[1]) & (f < 0.8 / band[0])
+    np.testing.assert_allclose(mean[inside], psd(f[inside]), rtol=0.25)
+    # the variance within 20 %: a 3 km profile has ten lines below 1/150 1/m, where these
+    # steep spectra hold most of it, so its sum is a coarse quadrature of the integral
+    assert np.mean(variances) == pytest.approx(profile_variance(psd, band), rel=0.2)
+
+
+def test_seed003_classes_order_and_bad_classes() -> None:
+    f = np.array([0.01, 0.1])
+    values = [seed003_psd(f, c) for c in range(1, 7)]
+    assert all(np.all(a > b) for a, b in itertools.pairwise(values))
+    with pytest.raises(ValueError, match="1-6"):
+        seed003_psd(f, 7)
+    with pytest.raises(ValueError, match="1-6"):
+        fra_psd(f, 0)
+
+
+def test_vehicle_geometry_is_checked() -> None:
+    from pydantic import ValidationError
+
+    with pytest.raises(ValidationError, match="wheelbase"):
+        Vehicle.model_validate({**AVE.model_dump(), "wheelbase": 20.0})
+
+
+def test_base_motion_pulls_the_pantograph_through_its_base_spring_and_damper() -> None:
+    """The EN 50318 pantograph's frame hangs on 50 N/m and 90 N s/m to the base: a moving base
+    is the force 50 z + 90 z' on the frame, as an explicit force there gives the same run."""
+    from pantocat.dynamics.simulate import integrate, prepare
+    from pantocat.io.case_file import case_from_dict
+    from pantocat.model.case import replace
+
+    case = case_from_dict({
+        "schema_version": 1, "base": "en50318-2002",
+        "catenary": {"spans": [{"length": 60.0, "repeat": 4, "dropper_positions":
+                                [5.0, 10.5, 17.0, 23.5, 30.0, 36.5, 43.0, 49.5, 55.0]}]},
+        "run": {"speed_kmh": 300.0, "start_position": 60.0, "end_position": 120.0,
+                "element_length": 0.5},
+        "statistics": {"section": [100.0, 120.0]}})
+    t = np.arange(case.run.n_steps + 1) * case.run.time_step
+    ramp = np.clip(t / 0.2, 0.0, 1.0) ** 3
+    z = 0.01 * ramp * np.sin(2 * np.pi * 1.5 * t)
+    zdot = np.gradient(z, t)
+    zdot[0] = 0.0
+    moved, _ = integrate(prepare(case, base_motion=(z, zdot)))
+    force = 50.0 * z + 90.0 * zdot
+    pushed, _ = integrate(prepare(replace(case, **{"pantograph.aerodynamic.mass_index": 1}),
+                                  aerodynamic_force=force))
+    np.testing.assert_allclose(moved.contact_force, pushed.contact_force, rtol=1e-10,
+                               atol=1e-9)
+    still, _ = integrate(prepare(case))
+    assert np.abs(moved.pantograph_displacement - still.pantograph_displacement).max() > 1e-4
+    with pytest.raises(ValueError, match="at rest"):
+        prepare(case, base_motion=(z + 0.01, zdot))
