@@ -166,7 +166,40 @@ def _parser() -> argparse.ArgumentParser:
     _common(report)
     report.set_defaults(handler=_cmd_campaign_report)
     _analyze_parser(sub)
+
+    rep = sub.add_parser(
+        "report", help="one self-contained HTML page of a result or campaign directory",
+        description="Write DIR/report.html (or -o FILE): the statistics table with the EN 50318 "
+        "ranges and criteria, interactive plots, the case and its catalog caveats; for a "
+        "campaign the criteria per design point, histograms and the design-point scatter. "
+        "Works offline. --figures also writes the same figures as PNG and SVG into "
+        "DIR/figures.")
+    rep.add_argument("directory", type=Path, help="result or campaign directory")
+    rep.add_argument("-o", "--output", type=Path, default=None,
+                     help="HTML file (default DIR/report.html)")
+    rep.add_argument("--figures", action="store_true",
+                     help="also write the figures as PNG and SVG into DIR/figures")
+    _common(rep)
+    rep.set_defaults(handler=_cmd_report)
     return parser
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from pantocat.report.html import write_figures, write_report
+
+    with _progress(args.quiet, "report", unit="part") as progress:
+        progress(0, 2 if args.figures else 1)
+        path = write_report(args.directory, args.output)
+        progress(1, 2 if args.figures else 1)
+        figures = write_figures(args.directory) if args.figures else []
+        progress(2 if args.figures else 1, 2 if args.figures else 1)
+    if args.json:
+        print(json.dumps({"report": str(path), "figures": [str(f) for f in figures]}, indent=2))
+    else:
+        print(f"report: {path}")
+        for figure in figures:
+            print(f"figure: {figure}")
+    return 0
 
 
 def _analyze_parser(sub: Any) -> None:
@@ -480,8 +513,12 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
 def _cmd_campaign_report(args: argparse.Namespace) -> int:
     from pantocat.campaign import campaign_figures, campaign_report
 
-    report = campaign_report(args.directory)
-    figures = campaign_figures(args.directory)  # matplotlib: after the numbers
+    with _progress(args.quiet, "campaign report", unit="stage") as progress:
+        progress(0, 2)
+        report = campaign_report(args.directory)
+        progress(1, 2)
+        figures = campaign_figures(args.directory)  # matplotlib: after the numbers
+        progress(2, 2)
     _print_campaign(report, args.json)
     if not args.json:
         for path in figures:
@@ -531,41 +568,44 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     def load(source: str) -> analysis.SignalSet:
         return analysis.load_source(source, columns, scale, speed, args.position_offset)
 
-    if kind == "cutoff-sweep":
-        try:
-            lo, hi, step = (float(v) for v in args.cutoffs.split(":"))
-        except ValueError:
-            raise CaseError("--cutoffs", args.cutoffs, "FROM:TO:STEP in Hz") from None
-        if not (0 < lo <= hi and step > 0):
-            raise CaseError("--cutoffs", args.cutoffs, "0 < FROM <= TO and STEP > 0")
-        cutoffs = list(np.arange(lo, hi + 0.5 * step, step))
-        data = analysis.cutoff_sweep_analysis(load(args.source), cutoffs, args.reference,
-                                              options["section"])
-        figure = plots.plot_cutoff_sweep
-    elif kind == "spectrum":
-        nominal = None if args.nominal is None else load(args.nominal)
-        data = analysis.spectrum_analysis([load(s) for s in args.sources], nominal,
-                                          segment_m=args.segment, **options)
-        figure = plots.plot_spectra
-    elif kind == "fba":
-        if args.harmonics < 1:
-            raise CaseError("--harmonics", args.harmonics, ">= 1")
-        data = analysis.band_analysis([load(s) for s in args.simulations],
-                                      [load(s) for s in args.measurements], args.harmonics,
-                                      **options)
-        figure = plots.plot_bands
-    elif kind == "coherence":
-        data = analysis.coherence_analysis([load(s) for s in args.simulations],
-                                           [load(s) for s in args.measurements], **options)
-        figure = plots.plot_coherence
-    else:
-        if not args.window > 0 or not args.max_lag > 0:
-            raise CaseError("--window/--max-lag", [args.window, args.max_lag], "> 0 m")
-        source = load(args.source)
-        data = analysis.along_line_analysis(source, args.window, args.max_lag, **options)
-        if source.supports is not None:
-            extra["span"] = float(np.median(np.diff(source.supports)))
-        figure = plots.plot_along_line
+    with _progress(args.quiet, f"analyze {kind}", unit="stage") as progress:
+        progress(0, 1)
+        if kind == "cutoff-sweep":
+            try:
+                lo, hi, step = (float(v) for v in args.cutoffs.split(":"))
+            except ValueError:
+                raise CaseError("--cutoffs", args.cutoffs, "FROM:TO:STEP in Hz") from None
+            if not (0 < lo <= hi and step > 0):
+                raise CaseError("--cutoffs", args.cutoffs, "0 < FROM <= TO and STEP > 0")
+            cutoffs = list(np.arange(lo, hi + 0.5 * step, step))
+            data = analysis.cutoff_sweep_analysis(load(args.source), cutoffs, args.reference,
+                                                  options["section"])
+            figure = plots.plot_cutoff_sweep
+        elif kind == "spectrum":
+            nominal = None if args.nominal is None else load(args.nominal)
+            data = analysis.spectrum_analysis([load(s) for s in args.sources], nominal,
+                                              segment_m=args.segment, **options)
+            figure = plots.plot_spectra
+        elif kind == "fba":
+            if args.harmonics < 1:
+                raise CaseError("--harmonics", args.harmonics, ">= 1")
+            data = analysis.band_analysis([load(s) for s in args.simulations],
+                                          [load(s) for s in args.measurements], args.harmonics,
+                                          **options)
+            figure = plots.plot_bands
+        elif kind == "coherence":
+            data = analysis.coherence_analysis([load(s) for s in args.simulations],
+                                               [load(s) for s in args.measurements], **options)
+            figure = plots.plot_coherence
+        else:
+            if not args.window > 0 or not args.max_lag > 0:
+                raise CaseError("--window/--max-lag", [args.window, args.max_lag], "> 0 m")
+            source = load(args.source)
+            data = analysis.along_line_analysis(source, args.window, args.max_lag, **options)
+            if source.supports is not None:
+                extra["span"] = float(np.median(np.diff(source.supports)))
+            figure = plots.plot_along_line
+        progress(1, 1)
     output.mkdir(parents=True, exist_ok=True)
     name = kind.replace("-", "_")
     analysis.write_json(data, output / f"{name}.json")

@@ -174,3 +174,16 @@ def test_track_irregularity_study_runs_and_keeps_the_force_within_a_few_percent(
     assert "| 1 |" in text and "| 6 |" in text
     assert {p.name for p in (tmp_path / "study" / "campaign" / "figures").iterdir()} >= {
         "track_boxplots.png", "track_coherence.png"}
+
+
+def test_monte_carlo_campaign_tutorial_runs_as_written(tmp_path: Path) -> None:
+    module = _load("monte_carlo_campaign")
+    out = module.main(["--samples", "3", "--write", str(tmp_path)])
+    report = out["report"]
+    assert set(report) == {"v280", "v300"}
+    for entry in report.values():
+        assert entry["samples"] == 3 and entry["failed"] == 0
+        assert entry["Min3"] <= entry["M3"] <= entry["Max3"]
+        assert -1.0 <= entry["correlation"][next(iter(entry["correlation"]))] <= 1.0
+    assert out["page"].read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
+    assert {p.name for p in out["figures"]} >= {"sigma_over_mean.png", "speed_sweep.png"}

@@ -1,0 +1,160 @@
+"""The HTML report in a real headless Chromium (issue 8): every plot renders, the page logs no
+console errors, and the tables show the numbers of the directory's files.
+
+Needs Debian's ``chromium`` (``.ci/run`` installs it) and Playwright's Python package (a test
+extra); without either the tests are skipped with the reason, never passed."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from pantocat.cli import main
+
+pytestmark = pytest.mark.slow
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+CAMPAIGN = """schema_version = 1
+case = "case.toml"
+samples = 3
+seed = 8
+
+[irregularity]
+kind = "installation"
+level = 2
+
+[[design_points]]
+name = "v250"
+
+[[design_points]]
+name = "v280"
+speed_kmh = 280.0
+"""
+CASE = """schema_version = 1
+base = "en50318-2002"
+
+[[catenary.spans]]
+length = 60.0
+dropper_positions = [5.0, 10.5, 17.0, 23.5, 30.0, 36.5, 43.0, 49.5, 55.0]
+repeat = 4
+
+[run]
+speed_kmh = 250.0
+start_position = 60.0
+end_position = 180.0
+element_length = 0.5
+
+[statistics]
+section = [120.0, 175.0]
+"""
+
+
+def _browser() -> Any:
+    if CHROMIUM is None:
+        pytest.skip("no chromium executable on this machine (Debian package 'chromium'; "
+                    ".ci/run installs it)")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError as exc:
+        pytest.skip(f"Playwright's Python package is not installed ({exc})")
+    return sync_playwright
+
+
+def _open(page_path: Path) -> tuple[Any, list[str]]:
+    """Load the page in headless Chromium; return (the page's evaluation results, console
+    errors)."""
+    sync_playwright = _browser()
+    errors: list[str] = []
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, headless=True,
+                                             args=["--no-sandbox", "--disable-gpu"])
+        try:
+            page = browser.new_page()
+            page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+            page.on("pageerror", lambda e: errors.append(str(e)))
+            page.goto(page_path.resolve().as_uri(), wait_until="load")
+            page.wait_for_function("document.querySelectorAll('.js-plotly-plot').length > 0 && "
+                                   "Array.from(document.querySelectorAll('.js-plotly-plot'))"
+                                   ".every(g => g.querySelector('.main-svg'))", timeout=30000)
+            plots = page.evaluate("""() => Array.from(document.querySelectorAll('.js-plotly-plot'))
+                .map(g => ({id: g.id,
+                            points: g.data.map(t => (t.x || []).length),
+                            drawn: g.querySelectorAll('.scatterlayer .trace path.js-line, '
+                                                      + '.scatterlayer .trace path.point, '
+                                                      + '.barlayer .point path').length}))""")
+            cells = page.evaluate("""() => Array.from(document.querySelectorAll('tr'))
+                .filter(r => r.dataset.key || r.dataset.point)
+                .map(r => ({key: r.dataset.key || r.dataset.point,
+                            values: Array.from(r.querySelectorAll('td[data-value]'))
+                                .map(c => [c.dataset.value, c.textContent]),
+                            verdicts: Array.from(r.querySelectorAll('td.pass, td.fail'))
+                                .map(c => c.textContent)}))""")
+        finally:
+            browser.close()
+    return {"plots": plots, "cells": cells}, errors
+
+
+def _check_plots(plots: list[dict[str, Any]], expected: int) -> None:
+    assert len(plots) == expected
+    for plot in plots:
+        assert plot["points"] and all(n > 0 for n in plot["points"]), plot
+        assert plot["drawn"] > 0, f"{plot['id']} drew nothing"
+
+
+@pytest.fixture(scope="module")
+def reference_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("report") / "en50318"
+    assert main(["run", "en50318-2002", "-o", str(out), "--quiet", "--json"]) == 0
+    return out
+
+
+def test_the_run_report_renders_every_plot_and_shows_statistics_json(reference_run: Path,
+                                                                     capsys: Any) -> None:
+    assert main(["report", str(reference_run), "--quiet"]) == 0
+    capsys.readouterr()
+    result, errors = _open(reference_run / "report.html")
+    assert errors == []
+    _check_plots(result["plots"], 4)
+    stats = json.loads((reference_run / "statistics.json").read_text())
+    rows = {c["key"]: c for c in result["cells"]}
+    assert {"mean_N", "std_N", "max_N", "min_N", "max_uplift_support_mm"} <= set(rows)
+    for key, row in rows.items():
+        (value, text), = row["values"]
+        assert float(value) == stats[key], key  # the full value, unrounded
+        assert text == f"{stats[key]:.2f}", key
+    # the EN 50318 reference case at 300 km/h: every range is checked, and passes
+    assert all(rows[k]["verdicts"] == ["pass"] for k in ("mean_N", "std_N", "max_N",
+                                                          "max_uplift_support_mm"))
+
+
+def test_the_campaign_report_renders_and_shows_the_criteria(tmp_path: Path) -> None:
+    from pantocat.campaign import campaign_report, load_campaign, run_campaign
+
+    (tmp_path / "case.toml").write_text(CASE, encoding="utf-8")
+    (tmp_path / "campaign.toml").write_text(CAMPAIGN, encoding="utf-8")
+    campaign, case = load_campaign(tmp_path / "campaign.toml")
+    out = tmp_path / "campaign"
+    run_campaign(campaign, case, out, workers=1)
+    assert main(["report", str(out), "-o", str(tmp_path / "page.html"), "--quiet"]) == 0
+    result, errors = _open(tmp_path / "page.html")
+    assert errors == []
+    _check_plots(result["plots"], 2)  # the sigma/Fm histograms and the design-point scatter
+    report = campaign_report(out)
+    for row in result["cells"]:
+        entry = report[row["key"]]
+        values = [float(v) for v, _ in row["values"]]
+        # speed, S1, S2, S3, Min3, Max3, M3, Mnom, Fm, Fm - 3 sigma
+        expected = [entry["speed_kmh"], *(entry[k] for k in ("S1", "S2", "S3", "Min3", "Max3",
+                                                              "M3", "Mnom")),
+                    entry["Fm_N"]["mean"], entry["Fm_minus_3sigma_N"]["min"]]
+        assert values == expected
+
+
+def test_a_report_of_a_directory_that_is_neither_exits_2(tmp_path: Path) -> None:
+    assert main(["report", str(tmp_path), "--quiet"]) == 2
+    assert not (tmp_path / "report.html").exists()
