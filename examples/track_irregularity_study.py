@@ -88,7 +88,8 @@ def markdown(report: dict[str, dict[str, Any]], profiles: int) -> str:
     lines += ["## The excitation and the coherence", "",
               "| class | profile RMS [mm] | roof RMS at the pantograph [mm] | largest dynamic / "
               "static wheel load | coherence profile-force, 0-20 Hz | coherence "
-              "profile-displacement, 0-20 Hz |", "| --- | --- | --- | --- | --- | --- |"]
+              "profile-displacement, 0-20 Hz | coherence of unrelated signals |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]
     for entry in report.values():
         track = entry["track"]
         coherence = track.get("coherence", {})
@@ -96,7 +97,8 @@ def markdown(report: dict[str, dict[str, Any]], profiles: int) -> str:
                      f"{track['roof_rms_mm']['median']:.1f} | "
                      f"{track['wheel_load_ratio_max']:.2f} | "
                      f"{coherence.get('contact_force_mean_0_20_Hz', float('nan')):.2f} | "
-                     f"{coherence.get('contact_height_mean_0_20_Hz', float('nan')):.2f} |")
+                     f"{coherence.get('contact_height_mean_0_20_Hz', float('nan')):.2f} | "
+                     f"{coherence.get('null_level', float('nan')):.2f} |")
     return "\n".join(lines) + "\n"
 
 

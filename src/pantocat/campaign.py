@@ -227,9 +227,9 @@ class Irregularity(FrozenModel):
             if self.disturbance is not None and self.spectrum != "german":
                 raise ValueError("disturbance is for spectrum = 'german'")
             band = self.wavelength_band
-            if band is not None and not 0.1 <= band[0] < band[1] <= 5000:
-                raise ValueError("wavelength_band must be [short, long] with 0.1 <= short < "
-                                 "long <= 5000 m")
+            if band is not None and not 0.5 <= band[0] < band[1] <= 5000:
+                raise ValueError("wavelength_band must be [short, long] with 0.5 <= short < "
+                                 "long <= 5000 m (profiles are sampled every 0.25 m)")
             if self.vehicle is not None:
                 from pantocat import catalog
 
@@ -472,8 +472,9 @@ def _simulate(campaign: Campaign, base: Case, point: DesignPoint, index: int,
             extra.update(wheel_load_ratio=excitation.wheel_load_ratio,
                          roof_rms_mm=float(excitation.displacement[:, 0].std() * 1e3),
                          profile_rms_mm=float(excitation.profile.std() * 1e3))
-            signals = {"track_profile": excitation.profile,
-                       "roof_displacement": excitation.displacement[:, 0]}
+            every = case.run.record_every  # the store holds the recorded samples
+            signals = {"track_profile": excitation.profile[::every],
+                       "roof_displacement": excitation.displacement[::every, 0]}
         else:
             aero, offset = aerodynamic_force(irr, case.run.n_steps + 1, case.run.time_step, rng)
             if irr.mean_force_interval is not None:
@@ -491,10 +492,9 @@ def _track_excitation(campaign: Campaign, case: Case, point: DesignPoint,
                       rng: np.random.Generator) -> Any:
     """The base motion of one track profile (:func:`pantocat.vehicle.study.base_motion`).
 
-    Every class draws sample i's random phases from the same generator (child i), so the
-    profiles of one sample differ between classes only by the factor sqrt(A) of seed 003
-    Table 7 (the classes share w1 and w2): a paired design, as the design points of the
-    other kinds are."""
+    Every design point draws sample i's random phases from the same generator (child i), so at
+    the same speed and run length the profiles of one sample differ between classes only by the
+    factor sqrt(A) of seed 003 Table 7 (the classes share w1 and w2): a paired design."""
     from pantocat import catalog
     from pantocat.model.vehicle import Vehicle
     from pantocat.vehicle.irregularity import DEFAULT_BAND
@@ -1018,6 +1018,9 @@ def _track_summary(output: Path, campaign: Campaign, case: Case, point: DesignPo
                                     else None)
         summary[key] = box
     summary["wheel_load_ratio_max"] = max(r["wheel_load_ratio"] for r in good)
+    # the linear, always-in-contact wheel model holds while the dynamic load stays below the
+    # static one
+    summary["linear_contact_holds"] = bool(summary["wheel_load_ratio_max"] < 1.0)
     summary["roof_rms_mm"] = _box([r["roof_rms_mm"] for r in good])
     summary["profile_rms_mm"] = _box([r["profile_rms_mm"] for r in good])
     if campaign.signals:
@@ -1028,7 +1031,8 @@ def _track_summary(output: Path, campaign: Campaign, case: Case, point: DesignPo
 
 
 def profile_coherence(output: Path, point: str, case: Case) -> dict[str, Any] | None:
-    """Coherence (seed 000 eq 4.1-4.3, segments of one median span centred on the posts) of the
+    """Coherence (seed 000 eq 4.1-4.3, segments of one median span centred on the posts, each
+    detrended and Hann-windowed) of the
     track profile under the pantograph base with the contact force and with the contact
     point's displacement (seed 003 Figs 13-14), averaged over the stored samples, from
     :data:`COHERENCE_SKIP_M` after the start to the end of the run; with the mean over
@@ -1049,17 +1053,30 @@ def profile_coherence(output: Path, point: str, case: Case) -> dict[str, Any] | 
     span = float(np.median(np.diff(supports)))
     curves: dict[str, list[NDArray[np.float64]]] = {"contact_force": [], "contact_height": []}
     frequency = np.zeros(0)
+    import scipy.signal
+
+    def tapered(segments: NDArray[np.float64]) -> NDArray[np.float64]:
+        # linear trend out and a Hann window: the profile's spectrum falls as f^-4, and the
+        # leakage of its long waves would otherwise swamp the lines that matter
+        window = scipy.signal.get_window("hann", segments.shape[1])
+        return np.asarray(scipy.signal.detrend(segments, axis=1) * window[None, :])
+
+    n_segments = 0
     try:
         for i in np.flatnonzero(done):
-            base = post_segments(profile[i, keep], x, supports, span, spacing)
+            base = tapered(post_segments(profile[i, keep], x, supports, span, spacing))
+            n_segments = base.shape[0]
             for name in curves:
                 values = np.asarray(signals[name].values[i], dtype=float)[keep]
-                frequency, gamma = coherence(base, post_segments(values, x, supports, span,
-                                                                 spacing), fs)
+                frequency, gamma = coherence(
+                    base, tapered(post_segments(values, x, supports, span, spacing)), fs)
                 curves[name].append(gamma)
     except ValueError:  # fewer than two post segments fit in the run
         return None
-    out: dict[str, Any] = {"frequency_Hz": frequency.tolist(), "samples": int(done.sum())}
+    out: dict[str, Any] = {"frequency_Hz": frequency.tolist(), "samples": int(done.sum()),
+                           "segments": n_segments,
+                           # what unrelated signals give with this many segments
+                           "null_level": 1.0 / n_segments}
     for name, values in curves.items():
         mean = np.mean(values, axis=0)
         out[name] = mean.tolist()

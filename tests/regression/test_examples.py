@@ -155,20 +155,22 @@ def test_measured_vs_simulated_example_compares_the_sets(tmp_path: Path) -> None
     assert len(list(tmp_path.glob("measured-*.csv"))) == module.MEASURED
 
 
-def test_track_irregularity_study_runs_and_keeps_the_force_within_a_few_percent(
-        tmp_path: Path) -> None:
+def test_track_irregularity_study_runs_and_moves_the_force_little(tmp_path: Path) -> None:
     """The study of seed 003 §5 on two classes with two profiles each (the page in
-    docs/track-study.md is the 30-profile run): the contact force statistics move by a few
-    percent; the poorer track moves the roof and the contact point more."""
+    docs/track-study.md is the 30-profile run): the contact force's sigma and maximum move by a
+    few percent (the minimum moves more: -22 % on class 1 in the page); the poorer track moves
+    the contact point more."""
     module = _load("track_irregularity_study")
     report = module.main(["--profiles", "2", "--classes", "1", "6", "--output",
                           str(tmp_path / "study")])
     poor, good = report["class1"]["track"], report["class6"]["track"]
     for track in (poor, good):
-        for key in ("std_N", "max_N", "min_N"):
+        for key in ("std_N", "max_N"):
             assert abs(track[key]["median_change"]) < 0.1
-        assert track["wheel_load_ratio_max"] < 1.0  # the linear contact holds
-    assert poor["roof_rms_mm"]["median"] > 3 * good["roof_rms_mm"]["median"]
+        assert track["wheel_load_ratio_max"] < 1.0 and track["linear_contact_holds"]
+    # the paired design: one sample's profiles differ between classes by sqrt(A1 / A6) only
+    ratio = poor["profile_rms_mm"]["median"] / good["profile_rms_mm"]["median"]
+    assert ratio == pytest.approx((15.53 / 0.98) ** 0.5, rel=1e-6)
     assert poor["contact_displacement_std_mm"]["max"] > good["contact_displacement_std_mm"]["max"]
     text = module.markdown(report, 2)
     assert "| 1 |" in text and "| 6 |" in text

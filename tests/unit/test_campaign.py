@@ -606,3 +606,23 @@ def test_a_track_irregularity_campaign_drives_the_pantograph_base(tmp_path: Path
 def test_bad_track_campaigns_say_why(tmp_path: Path, text: str, match: str) -> None:
     with pytest.raises(CaseErrors, match=match):
         load_campaign(_files(tmp_path, text))
+
+
+def test_a_track_campaign_stores_decimated_records(tmp_path: Path) -> None:
+    """With a coarser record (run.output_interval) the track signals are stored on the
+    record's samples too."""
+    import numpy as np
+
+    from pantocat.campaign import load_signals
+
+    path = _files(tmp_path, TRACK.replace("samples = 2", "samples = 1"))
+    (tmp_path / "case.toml").write_text(CASE.replace("element_length = 0.5",
+                                                     "element_length = 0.5\noutput_interval = "
+                                                     "0.001"), encoding="utf-8")
+    campaign, case = load_campaign(path)
+    out = tmp_path / "out"
+    run_campaign(campaign, case, out, workers=1)
+    assert all(r["error"] is None for r in _rows(out))
+    signals = load_signals(out, "v250")
+    assert signals["track_profile"].shape == signals["contact_force"].shape
+    assert not np.isnan(signals["roof_displacement"].values).any()

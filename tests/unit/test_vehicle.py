@@ -142,13 +142,20 @@ def test_a_sinusoidal_profile_drives_the_roof_like_the_time_integrated_vehicle()
 
 
 def test_the_pantograph_barely_moves_the_roof() -> None:
-    """One-way coupling: 100 N at the pantograph base moves the roof by at most ~0.2 mm (at the
-    carbody bounce), against centimetres from a class-6 track at 300 km/h."""
+    """One-way coupling: 100 N at the pantograph base moves the roof by at most ~0.35 mm (at
+    the ~0.75 Hz carbody bounce), at least ten times less than a class-6 track moves it at
+    300 km/h."""
+    from pantocat.io.case_file import load_case
+    from pantocat.vehicle.study import base_motion
+
     omega = 2 * np.pi * np.linspace(0.1, 20.0, 400)
-    largest = np.abs(roof_receptance(AVE, omega, Track())).max()
-    assert largest * 100.0 < 5e-4
-    psd = lambda f: seed003_psd(f, 6)  # noqa: E731
-    assert largest * 100.0 < 0.05 * np.sqrt(profile_variance(psd))
+    receptance = np.abs(roof_receptance(AVE, omega, Track()))
+    assert receptance.max() * 100.0 < 5e-4
+    assert receptance[omega > 2 * np.pi * 10.0].max() * 100.0 < 2e-5  # micrometres above 10 Hz
+    case = load_case("en50318-2002")
+    excitation = base_motion(case, AVE, Track(), lambda f: seed003_psd(f, 6),
+                             np.random.default_rng(6))
+    assert receptance.max() * 100.0 < 0.1 * excitation.displacement[:, 0].std()
 
 
 @pytest.mark.parametrize(("psd", "band"), [

@@ -15,9 +15,19 @@ import pytest
 
 from pantocat.cli import main
 
-pytestmark = pytest.mark.slow
-
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+try:
+    import playwright.sync_api  # noqa: F401
+    PLAYWRIGHT = None
+except ImportError as exc:
+    PLAYWRIGHT = f"Playwright's Python package is not installed ({exc})"
+
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.skipif(CHROMIUM is None, reason="no chromium executable on this machine "
+                       "(Debian package 'chromium'; .ci/run installs it)"),
+    pytest.mark.skipif(PLAYWRIGHT is not None, reason=PLAYWRIGHT or ""),
+]
 
 CAMPAIGN = """schema_version = 1
 case = "case.toml"
@@ -54,25 +64,20 @@ section = [120.0, 175.0]
 """
 
 
-def _browser() -> Any:
-    if CHROMIUM is None:
-        pytest.skip("no chromium executable on this machine (Debian package 'chromium'; "
-                    ".ci/run installs it)")
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError as exc:
-        pytest.skip(f"Playwright's Python package is not installed ({exc})")
-    return sync_playwright
 
 
 def _open(page_path: Path) -> tuple[Any, list[str]]:
     """Load the page in headless Chromium; return (the page's evaluation results, console
     errors)."""
-    sync_playwright = _browser()
+    from playwright.sync_api import Error, sync_playwright
+
     errors: list[str] = []
     with sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=CHROMIUM, headless=True,
-                                             args=["--no-sandbox", "--disable-gpu"])
+        try:
+            browser = playwright.chromium.launch(executable_path=CHROMIUM, headless=True,
+                                                 args=["--no-sandbox", "--disable-gpu"])
+        except Error as exc:  # e.g. a snap wrapper that cannot start headless
+            pytest.skip(f"chromium at {CHROMIUM} does not start under Playwright: {exc}")
         try:
             page = browser.new_page()
             page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)

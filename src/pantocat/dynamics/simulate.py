@@ -291,6 +291,15 @@ def prepare(case: Case, moving_force: float | None = None, shared: SharedSystem 
         seed 000 §3.3 (e.g. from :func:`pantocat.variability.random_signals.synthesize`) around
         the mean of the pantograph's aerodynamic law. The static equilibrium uses its value at
         t = 0.
+    base_motion
+        ``(displacement [m], velocity [m/s])`` of each pantograph's base (the roof under it,
+        absolute, positive up) at every time step, shape (n_steps + 1,) or
+        (n_steps + 1, n_pantographs) each, at rest at t = 0 (the static equilibrium is the one
+        on a still roof). The base springs and dampers then pull the pantograph with
+        K t z_b + C t z_b' (t the rigid translation,
+        :func:`pantocat.dynamics.pantograph.rigid_translation`): exact for the linear chain,
+        whose DOFs stay absolute (seed 003 §4; the coupling is one-way, see
+        :mod:`pantocat.vehicle.dynamics`).
     """
     if shared is None:
         shared = prepare_shared(case)

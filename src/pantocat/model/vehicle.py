@@ -16,7 +16,7 @@ class Vehicle(FrozenModel):
 
     ``model = "ten_dof"``: carbody bounce and pitch, two bogies' bounce and pitch, four
     wheelsets' bounce; the secondary suspension joins carbody and bogie centres, the primary
-    suspension bogie and wheelsets (per bogie side, i.e. the 2D model carries both sides).
+    suspension bogie and wheelsets (the 2D model carries both sides of the vehicle in each).
     ``model = "quarter_car"``: a quarter of the carbody on half a bogie's secondary suspension,
     on one wheelset's primary suspension (carbody bounce, bogie bounce, wheelset bounce).
     Stiffnesses and dampings are per element of the 2D model: the secondary per bogie, the

@@ -113,8 +113,10 @@ def run_page(directory: Path) -> str:
     case = case_from_dict(tomllib.loads(result.attrs["case_toml"]))
     entries = _catalog_entries_of(case)
     speed = round(case.run.speed_kmh)
-    reference = any(e.name == en50318.REFERENCE_CASE for e in entries) and (
-        speed in en50318.SPEEDS_KMH and abs(case.run.speed_kmh - speed) < 1e-9)
+    # the ranges judge the reference model itself (the catalog case at 250 or 300 km/h), not a
+    # case that merely starts from it
+    reference = (speed in en50318.SPEEDS_KMH and abs(case.run.speed_kmh - speed) < 1e-9
+                 and case == en50318.reference_case(speed))
     ranges = en50318.acceptance_ranges()[speed] if reference else {}
     rows = []
     for key, label, unit in _RUN_ROWS:

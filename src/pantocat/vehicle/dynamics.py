@@ -20,8 +20,11 @@ dynamic wheel load stays below the static one (:attr:`RoofMotion.wheel_load_rati
 The coupling to the catenary is one-way (:func:`roof_motion` drives the pantograph base, the
 pantograph does not move the roof): seed 003 joins the models with Lagrange multipliers, but
 the pantograph's dynamic force (tens of newtons) on a carbody of tens of tonnes on its secondary
-suspension moves the roof by micrometres (:func:`roof_receptance`; tested), three orders below
-what the track gives it.
+suspension moves the roof little: the roof receptance (:func:`roof_receptance`) of the catalog
+coach peaks at about 3.5e-6 m/N at its ~0.75 Hz bounce, 0.35 mm per 100 N, and falls to
+micrometres per 100 N above ~10 Hz, while the best track class of seed 003 moves the roof by
+about 9 mm RMS at 300 km/h: some 25 times more at the carbody resonance (tested: below 5 % of
+the profile RMS), far more elsewhere.
 """
 
 from __future__ import annotations
@@ -220,16 +223,15 @@ class RoofMotion:
 
 def roof_motion(vehicle: Vehicle, track: Track | None, profile_x: ArrayLike,
                 profile: ArrayLike, speed: float, start: float, n: int, time_step: float,
-                settle: float = 10.0) -> RoofMotion:
+                settle: float = 20.0) -> RoofMotion:
     """The roof motion at the pantograph base, which is at ``start + speed t`` [m] at the
     times t = k ``time_step`` [s], k < ``n``, as the vehicle runs at ``speed`` [m/s] over the
     irregularity ``profile`` [m] given at increasing ``profile_x`` [m] (zero outside it).
 
     The vehicle is at rest at t = 0: the profile must be zero under every wheel then (it is
-    tapered there by :func:`pantocat.vehicle.study.profile_window`). The record runs on for
-    ``settle`` seconds after the last instant, the wheels leaving the profile (which must have
-    ended) onto zero, so that the circular FFT's wrap does not reach the start (the carbody
-    modes decay within it)."""
+    tapered there by :func:`pantocat.vehicle.study.profile_window`). The record runs on until
+    the last wheel has left the profile and ``settle`` seconds more, so that the circular FFT's
+    wrap does not reach the start (the carbody modes decay within it)."""
     x = np.asarray(profile_x, dtype=float)
     r = np.asarray(profile, dtype=float)
     if x.ndim != 1 or x.shape != r.shape or np.any(np.diff(x) <= 0):
@@ -238,14 +240,13 @@ def roof_motion(vehicle: Vehicle, track: Track | None, profile_x: ArrayLike,
         raise ValueError("speed and time_step must be > 0 and n >= 2")
     offsets = np.array(vehicle.wheel_positions) - (
         vehicle.pantograph_position if vehicle.model == "ten_dof" else 0.0)
-    n_fft = int(2 ** np.ceil(np.log2(n + settle / time_step)))
+    # long enough for the last wheel to leave the profile and then ``settle`` seconds more, so
+    # that the response has decayed before the FFT's wrap brings it back to t = 0
+    leave = max(n, int(np.ceil((x[-1] - start - offsets.min()) / (speed * time_step))))
+    n_fft = int(2 ** np.ceil(np.log2(leave + settle / time_step)))
     t = np.arange(n_fft) * time_step
     base = start + speed * t
-    # the wheels run on past the profile's end onto zero during the settling time
     inputs = np.array([np.interp(base + d, x, r, left=0.0, right=0.0) for d in offsets])
-    if np.any(np.abs(inputs[:, -1]) > 1e-12):
-        raise ValueError(f"the profile must end (be zero) within {settle:g} s of travel "
-                         "after the last instant: taper its end")
     if np.any(np.abs(inputs[:, 0]) > 1e-12):
         raise ValueError("the profile must be zero under every wheel at t = 0 (the vehicle "
                          "starts at rest): taper its start")

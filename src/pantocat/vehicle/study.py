@@ -107,6 +107,10 @@ def base_motion(case: Case, vehicle: Vehicle, track: Track | None, psd: Psd,
         ratio = max(ratio, motion.wheel_load_ratio)
         if p == 0:
             under = motion.profile
-    # the FFT's round-off leaves ~1e-18 m at t = 0: the base starts exactly at rest
+    # the FFT leaves round-off (~1e-18 m) at t = 0; anything more would be wrapped response
+    scale = max(float(np.abs(displacement).max()), 1e-3)
+    if np.abs(displacement[0]).max() > 1e-5 * scale or np.abs(velocity[0]).max() > 1e-4 * scale:
+        raise ValueError("the roof is not at rest at t = 0 (the FFT's wrap reached the start): "
+                         "a longer settling time")
     displacement[0], velocity[0] = 0.0, 0.0
     return TrackExcitation(displacement, velocity, under, ratio)
