@@ -685,7 +685,7 @@ def _print_campaign(report: dict[str, dict[str, Any]], as_json: bool) -> None:
         print("\ntrack irregularity: median over the samples (change from the line without "
               "irregularity)")
         print(f"{'design point':<16} {'class':>5} " + " ".join(f"{h:>17}" for h in heads)
-              + f" {'coh F':>6} {'coh z':>6}")
+              + f" {'coh F':>6} {'coh z':>6} {'wheel':>6}")
         for name, track in tracks.items():
             cells = []
             for key in TRACK_QUANTITIES:
@@ -696,10 +696,14 @@ def _print_campaign(report: dict[str, dict[str, Any]], as_json: bool) -> None:
             coherence = track.get("coherence", {})
             coh = [coherence.get(f"{k}_mean_0_20_Hz") for k in ("contact_force", "contact_height")]
             cells += [f"{v:6.2f}" if v is not None else f"{'n/a':>6}" for v in coh]
+            cells.append(f"{track['wheel_load_ratio_max']:6.2f}"
+                         + ("" if track["linear_contact_holds"] else " (contact lost: the "
+                            "linear wheel model does not hold)"))
             cls = track["track_class"] if track["track_class"] is not None else "-"
             print(f"{name:<16} {cls!s:>5} " + " ".join(cells))
         print("coh F, coh z: mean coherence 0-20 Hz of the track profile with the contact force "
-              "and the contact-point displacement")
+              "and the contact-point displacement (unrelated signals: 1 / segments); wheel: "
+              "largest dynamic / static wheel load")
 
 
 def _load_pantograph(name: str) -> Any:

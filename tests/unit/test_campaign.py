@@ -590,6 +590,11 @@ def test_a_track_irregularity_campaign_drives_the_pantograph_base(tmp_path: Path
         assert box["min"] <= box["q1"] <= box["median"] <= box["q3"] <= box["max"]
         assert box["nominal"] == rows[("v250", NOMINAL)][key]
     assert main(["campaign-report", str(out)]) == 0
+    # the HTML page carries the per-class table, with each median's full value
+    assert main(["report", str(out), "--quiet"]) == 0
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert '<table id="track">' in page and '<tr data-track="v250">' in page
+    assert f'data-value="{entry["std_N"]["median"]!r}"' in page
 
 
 @pytest.mark.parametrize(("text", "match"), [

@@ -182,6 +182,33 @@ def campaign_page(directory: Path) -> str:
                       + _cell(entry["Fm_minus_3sigma_N"]["min"], 1)
                       + _verdict(bool(entry["within_limits"])))
         rows.append(f'<tr data-point="{html.escape(name)}">{cells}</tr>')
+    tracks = {name: e["track"] for name, e in report.items() if "track" in e}
+    track_html = ""
+    if tracks:
+        from pantocat.campaign import TRACK_QUANTITIES
+
+        labels = ("displacement range [mm]", "displacement sigma [mm]", "force max [N]",
+                  "force min [N]", "force sigma [N]")
+        head = ("<tr><th>design point</th><th>class</th>"
+                + "".join(f"<th>{x}: median</th><th>change</th>" for x in labels)
+                + "<th>dynamic / static wheel load</th><th>linear contact</th></tr>")
+        lines = []
+        for name, track in tracks.items():
+            cells = f"<td>{html.escape(name)}</td><td>{track['track_class']}</td>"
+            for key in TRACK_QUANTITIES:
+                box = track[key]
+                change = box.get("median_change")
+                cells += _cell(box["median"]) + (
+                    f'<td data-value="{change!r}">{100 * change:+.1f} %</td>'
+                    if change is not None else "<td></td>")
+            cells += _cell(track["wheel_load_ratio_max"]) + _verdict(
+                bool(track["linear_contact_holds"]))
+            lines.append(f'<tr data-track="{html.escape(name)}">{cells}</tr>')
+        track_html = ("<h2>Track irregularity (seed 003)</h2><p>Median over the samples of "
+                      "each design point, and its change from the run without track "
+                      "irregularity; the linear wheel-rail model holds while the dynamic "
+                      "wheel load stays below the static one.</p>"
+                      '<table id="track">' + head + "".join(lines) + "</table>")
     title = f"pantocat campaign report: {directory.name}"
     body = (
         f"<h1>{html.escape(title)}</h1>"
@@ -191,7 +218,8 @@ def campaign_page(directory: Path) -> str:
         "S3, Min3, Max3, M3, Mnom are sigma / Fm (seed 000 Table 1); limits: every sample's Fm "
         "within the mean-force limit curves and Fm - 3 sigma > 0.</p>"
         '<h2>Summary</h2><table id="campaign">' + header + "".join(rows) + "</table>"
-        "<h2>Plots</h2>" + _figures_html(campaign_figures_data(_design_points(directory)))
+        + track_html
+        + "<h2>Plots</h2>" + _figures_html(campaign_figures_data(_design_points(directory)))
         + "<h2>The campaign</h2><details><summary>campaign and base case (JSON)</summary><pre>"
         + html.escape(json.dumps({"campaign": campaign.model_dump(mode="json"),
                                   "case": base.model_dump(mode="json")}, indent=1))
