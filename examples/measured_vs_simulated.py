@@ -57,7 +57,7 @@ def make_measurements(directory: Path, workers: int | None) -> list[Path]:
     line = replace(base, **{"catenary.measured_geometry": real.model_dump(),
                             "title": "the real line (hidden from the model)"})
     (directory / "real-line.toml").write_text(dump_case(line), encoding="utf-8")
-    (directory / "passes.toml").write_text(f"""schema_version = 1
+    passes = _campaign(directory, "passes", f"""schema_version = 1
 case = "real-line.toml"
 samples = {MEASURED}
 seed = 1981
@@ -68,11 +68,8 @@ psd = {{frequency = [1.0, 100.0], value = [1.0102, 1.0102]}}
 
 [[design_points]]
 name = "pass"
-""", encoding="utf-8")
-    campaign, case = load_campaign(directory / "passes.toml")
-    run_campaign(campaign, case, directory / "passes", workers=workers)
-    _check(directory / "passes")
-    signals = load_signals(directory / "passes", "pass")
+""", workers)
+    signals = load_signals(passes, "pass")
     position = signals["position"].values
     rng = np.random.default_rng(2718)
     files = []
@@ -88,7 +85,7 @@ name = "pass"
 
 
 def make_simulations(directory: Path, workers: int | None) -> Path:
-    (directory / "simulations.toml").write_text(f"""schema_version = 1
+    return _campaign(directory, "simulations", f"""schema_version = 1
 case = "en50318-2002"
 samples = {SIMULATED}
 seed = 2014
@@ -100,22 +97,23 @@ level = 2
 [[design_points]]
 name = "v300"
 speed_kmh = {SPEED_KMH}
-""", encoding="utf-8")
-    campaign, case = load_campaign(directory / "simulations.toml")
-    run_campaign(campaign, case, directory / "simulations", workers=workers)
-    _check(directory / "simulations")
-    return directory / "simulations"
+""", workers)
 
 
-def _check(campaign_dir: Path) -> None:
-    """Stop with the reason if a run of the campaign failed."""
+def _campaign(directory: Path, name: str, text: str, workers: int | None) -> Path:
+    """Write the campaign file ``name``.toml, run it into ``directory / name`` and stop with
+    the reason if a run failed."""
     import pyarrow.parquet as pq
 
-    failed = [r for r in pq.read_table(campaign_dir / "statistics.parquet").to_pylist()
+    (directory / f"{name}.toml").write_text(text, encoding="utf-8")
+    campaign, case = load_campaign(directory / f"{name}.toml")
+    out = directory / name
+    run_campaign(campaign, case, out, workers=workers)
+    failed = [r for r in pq.read_table(out / "statistics.parquet").to_pylist()
               if r["error"] is not None]
     if failed:
-        raise RuntimeError(f"{len(failed)} runs of {campaign_dir.name} failed: "
-                           f"{failed[0]['error']}")
+        raise RuntimeError(f"{len(failed)} runs of {name} failed: {failed[0]['error']}")
+    return out
 
 
 def compare(directory: Path, workers: int | None = None) -> dict[str, Any]:

@@ -26,7 +26,6 @@ default): so the start-up of a run and the ends of a record stay out.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -424,20 +423,12 @@ def along_line_analysis(signal_set: SignalSet, half_window: float = 200.0,
     return out
 
 
-def write_json(data: dict[str, Any], path: Path) -> None:
-    """Write ``data`` as JSON (NaN as null) atomically."""
-    import os
-
-    def clean(value: Any) -> Any:
-        if isinstance(value, float) and not np.isfinite(value):
-            return None
-        if isinstance(value, dict):
-            return {k: clean(v) for k, v in value.items()}
-        if isinstance(value, list):
-            return [clean(v) for v in value]
-        return value
-
-    temporary = path.with_name(f".{path.name}.tmp")
-    temporary.write_text(json.dumps(clean(data), indent=1, allow_nan=False) + "\n",
-                         encoding="utf-8")
-    os.replace(temporary, path)
+def json_ready(value: Any) -> Any:
+    """``value`` with every non-finite float replaced by None (strict JSON has no NaN)."""
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [json_ready(v) for v in value]
+    return value

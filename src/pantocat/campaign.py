@@ -185,11 +185,7 @@ class Irregularity(FrozenModel):
 
     @model_validator(mode="after")
     def _complete(self) -> Irregularity:
-        given = {name for name in ("level", "sigma_dropper_m", "sigma_mast_m", "psd",
-                                   "mean_force_interval", "wear_law", "passages",
-                                   "nominal_area_mm2", "smoothing_m", "spectrum",
-                                   "track_class", "disturbance", "vehicle", "track",
-                                   "wavelength_band")
+        given = {name for name in set().union(*_KIND_FIELDS.values())
                  if getattr(self, name) is not None}
         foreign = sorted(given - _KIND_FIELDS[self.kind])
         if foreign:

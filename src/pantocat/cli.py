@@ -608,7 +608,9 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         progress(1, 1)
     output.mkdir(parents=True, exist_ok=True)
     name = kind.replace("-", "_")
-    analysis.write_json(data, output / f"{name}.json")
+    from pantocat.io.results import write_json
+
+    write_json(analysis.json_ready(data), output / f"{name}.json")
     path = figure(data, output / f"{name}{suffix}", **extra)
     if args.json:
         print(json.dumps(_analysis_summary(kind, data), indent=2))

@@ -186,6 +186,11 @@ def test_seed003_classes_order_and_bad_classes() -> None:
     f = np.array([0.01, 0.1])
     values = [seed003_psd(f, c) for c in range(1, 7)]
     assert all(np.all(a > b) for a, b in itertools.pairwise(values))
+    # the RMS the docs quote for the reading of Table 7, over wavelengths of 1.5-300 m
+    assert np.sqrt(profile_variance(lambda f: seed003_psd(f, 1))) == pytest.approx(0.028,
+                                                                                  rel=0.02)
+    assert np.sqrt(profile_variance(lambda f: seed003_psd(f, 6))) == pytest.approx(0.007,
+                                                                                  rel=0.03)
     with pytest.raises(ValueError, match="1-6"):
         seed003_psd(f, 7)
     with pytest.raises(ValueError, match="1-6"):

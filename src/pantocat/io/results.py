@@ -145,6 +145,16 @@ def _pantograph_extras(result: xr.Dataset, case: Case, pantograph: int) -> dict[
     return extras
 
 
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary sibling renamed over it, so that a reader
+    never sees half a file."""
+    import os
+
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_text(text, encoding="utf-8")
+    os.replace(temporary, path)
+
+
 def write_json(data: dict[str, Any], path: Path) -> None:
-    """Write strict JSON (no NaN or Infinity tokens)."""
-    path.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    """Write strict JSON (no NaN or Infinity tokens), atomically."""
+    write_text_atomic(path, json.dumps(data, indent=2, allow_nan=False) + "\n")

@@ -97,14 +97,16 @@ def campaign_figures_data(points: dict[str, tuple[list[dict[str, Any]], dict[str
                                                    int]]) -> list[Figure]:
     """Histograms of sigma / Fm per design point and the scatter of the same samples at the
     first two design points (seed 000 Fig 6 and 11)."""
-    hists = tuple(Trace(name, [r["std_N"] / r["mean_N"] for r in good], kind="histogram")
-                  for name, (good, _, _) in points.items() if good)
+    from pantocat.campaign import _ratios
+
+    ratios = {name: _ratios(good) for name, (good, _, _) in points.items() if good}
+    hists = tuple(Trace(name, list(by_sample.values()), kind="histogram")
+                  for name, by_sample in ratios.items())
     figures = [Figure("sigma_over_mean", "sigma / Fm over the campaign", "sigma / Fm [-]",
                       "samples", hists)] if hists else []
-    names = [n for n, (good, _, _) in points.items() if good]
+    names = list(ratios)
     if len(names) >= 2:
-        a = {r["sample"]: r["std_N"] / r["mean_N"] for r in points[names[0]][0]}
-        b = {r["sample"]: r["std_N"] / r["mean_N"] for r in points[names[1]][0]}
+        a, b = ratios[names[0]], ratios[names[1]]
         common = sorted(set(a) & set(b))
         if len(common) >= 2:
             figures.append(Figure(

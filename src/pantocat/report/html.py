@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import html
 import json
-import os
 from pathlib import Path
 from typing import Any
 
@@ -230,6 +229,8 @@ def campaign_page(directory: Path) -> str:
 def write_report(directory: Path | str, output: Path | str | None = None) -> Path:
     """Write the HTML page of a result or campaign directory (atomically) and return it;
     default ``DIR/report.html``."""
+    from pantocat.io.results import write_text_atomic
+
     directory = Path(directory)
     if (directory / "result.nc").is_file():
         text = run_page(directory)
@@ -240,9 +241,7 @@ def write_report(directory: Path | str, output: Path | str | None = None) -> Pat
                         "campaign directory (campaign.json)")
     target = Path(output) if output is not None else directory / REPORT_FILE
     target.parent.mkdir(parents=True, exist_ok=True)
-    temporary = target.with_name(f".{target.name}.tmp")
-    temporary.write_text(text, encoding="utf-8")
-    os.replace(temporary, target)
+    write_text_atomic(target, text)
     return target
 
 

@@ -21,10 +21,10 @@ The coupling to the catenary is one-way (:func:`roof_motion` drives the pantogra
 pantograph does not move the roof): seed 003 joins the models with Lagrange multipliers, but
 the pantograph's dynamic force (tens of newtons) on a carbody of tens of tonnes on its secondary
 suspension moves the roof little: the roof receptance (:func:`roof_receptance`) of the catalog
-coach peaks at about 3.5e-6 m/N at its ~0.75 Hz bounce, 0.35 mm per 100 N, and falls to
-micrometres per 100 N above ~10 Hz, while the best track class of seed 003 moves the roof by
-about 9 mm RMS at 300 km/h: some 25 times more at the carbody resonance (tested: below 5 % of
-the profile RMS), far more elsewhere.
+coach stays below 5e-6 m/N (0.5 mm per 100 N, at its peak near the carbody bounce below 1 Hz)
+and below 2e-7 m/N above 10 Hz, while the track classes of seed 003 move the roof by
+millimetres to centimetres RMS at 300 km/h (tested: the track's roof RMS is at least ten times the
+reverse path's peak; ``docs/track-study.md`` gives the RMS per class).
 """
 
 from __future__ import annotations
