@@ -8,12 +8,18 @@ step of each. The variants:
   against the single-chain sweep of the whole factor (the operator with its parts emptied);
 - mass product: the zero-free rows against the full band (the operator with its zero-free run
   emptied, which makes ``mass_product`` use the whole band);
+- memory traffic (issue 18, item 3; ``--traffic``): the parts' factor in one array for both
+  sweeps against the two scaled copies, and the mass product by constant stencils against the
+  zero-free rows, each alone and both (operators built by ``linear_operator(...,
+  single_factor=, stencil_mass=)``); ``--profile`` times the step's stages alone (mass product,
+  solve, update) with the bytes each streams;
 - stages: ``run_steps`` written as inlined stage functions (issue 14) against the frozen copy of
   the single 371-line loop it replaced (``_run_steps_before.py``), on the EN 50318 case and on
   the two-pantograph case (two contact points); with ``--calls`` also the stages compiled as
   plain ``@njit`` functions called from the loop instead of inlined.
 
-Run: ``python benchmarks/kernel_ab.py [--calls] [--stages] [--rounds N] [--steps N]``
+Run: ``python benchmarks/kernel_ab.py [--calls] [--stages] [--traffic] [--profile] [--rounds N]
+[--steps N]``
 """
 
 from __future__ import annotations
@@ -33,6 +39,7 @@ from numba import njit
 from pantocat.dynamics import _kernels as kernels
 from pantocat.dynamics.simulate import PreparedRun, _initial_state, _recorder, _workspace, prepare
 from pantocat.io.case_file import load_case
+from pantocat.system.shared import prepare_shared
 
 sys.path.insert(0, str(Path(__file__).parent))
 import _run_steps_before as before  # the benchmark's own frozen copy, beside it
@@ -111,10 +118,107 @@ def stage_variants(prepared: PreparedRun, calls: bool) -> dict[str, Variant]:
     return variants
 
 
+def storage_operator(prepared: PreparedRun, single_factor: bool, stencil_mass: bool
+                     ) -> kernels.LinearOperator:
+    """The case's operator with the chosen storage of the parts' factor and of M."""
+    shared = prepare_shared(prepared.case)
+    return kernels.linear_operator(shared.factor, shared.system.mass, prepared.operator.coef,
+                                   shared.effective_matrix, single_factor=single_factor,
+                                   stencil_mass=stencil_mass)
+
+
+def traffic_variants(prepared: PreparedRun) -> dict[str, Variant]:
+    return {
+        "before: two factor copies, zero-free rows": operator_variant(
+            prepared, storage_operator(prepared, False, False)),
+        "one factor array": operator_variant(prepared, storage_operator(prepared, True, False)),
+        "stencil mass product": operator_variant(prepared, storage_operator(prepared, False, True)),
+        "both (default)": operator_variant(prepared, storage_operator(prepared, True, True)),
+    }
+
+
+# not cached: Numba's cache of a caller is not invalidated when a kernel it calls changes
+
+@njit
+def _repeat_mass(op: kernels.LinearOperator, x: Any, out: Any, reps: int) -> None:
+    for _ in range(reps):
+        kernels.mass_product(op, x, out)
+
+
+@njit
+def _repeat_solve(op: kernels.LinearOperator, source: Any, b: Any, reps: int) -> None:
+    for _ in range(reps):
+        b[:] = source  # the same right-hand side each time (repeated solves would underflow)
+        kernels.cholesky_solve_inplace(op, b)
+
+
+@njit
+def _repeat_update(u: Any, v: Any, a: Any, rhs: Any, z: Any, reps: int) -> None:
+    for _ in range(reps):  # the vector loop of _catenary_update, constant coefficients
+        for i in range(u.size):
+            u_new = 0.5 * u[i] + 0.25 * v[i] + 0.125 * a[i] + rhs[i]
+            a_new = 0.3 * (u_new - u[i]) - 0.2 * v[i] - 0.1 * a[i]
+            v_new = v[i] + 0.5e-3 * (0.5 * a[i] + 0.5 * a_new)
+            u[i] = u_new
+            v[i] = v_new
+            a[i] = a_new
+            z[i] = 0.7 * u_new + 0.6 * v_new + 0.5 * a_new
+
+
+def profile(prepared: PreparedRun, rounds: int, reps: int = 1000) -> str:
+    """Thread CPU time [µs] per call of the step's vector stages alone, and bytes streamed."""
+    n = prepared.operator.inv_diag.size
+    rng = np.random.default_rng(0)
+    x, out = rng.normal(size=n), np.zeros(n)
+    vecs = [rng.normal(size=n) * 1e-3 for _ in range(5)]
+    ops = {name: variant.operator for name, variant in traffic_variants(prepared).items()}
+    before, after = ops["before: two factor copies, zero-free rows"], ops["both (default)"]
+
+    def nbytes(*arrays: Any) -> int:
+        return sum(int(np.asarray(a).nbytes) for a in arrays)
+
+    stages: dict[str, tuple[Callable[[], None], int]] = {
+        "M x, zero-free rows": (lambda: _repeat_mass(before, x, out, reps),
+                                nbytes(before.sparse_values, x, out)),
+        "M x, stencils": (lambda: _repeat_mass(after, x, out, reps),
+                          nbytes(after.stencil_fix_values, after.stencil_fix_rows, x, out)),
+        "b = r; S⁻¹ b, two factor copies": (lambda: _repeat_solve(before, x, out, reps),
+                                     nbytes(before.chain_forward, before.chain_backward,
+                                            before.chain_inv_diag) + 6 * nbytes(x)),
+        "b = r; S⁻¹ b, one factor array": (lambda: _repeat_solve(after, x, out, reps),
+                                    nbytes(after.chain_factor) + 6 * nbytes(x)),
+        "update u, v, a, z": (lambda: _repeat_update(*vecs, reps), 8 * nbytes(x)),
+    }
+    for fn, _ in stages.values():  # compile
+        fn()
+    times: dict[str, list[float]] = {name: [] for name in stages}
+    for _ in range(rounds):
+        for name, (fn, _) in stages.items():
+            start = time.thread_time()
+            fn()
+            times[name].append((time.thread_time() - start) / reps * 1e6)
+    lines = [f"| {name} | {min(times[name]):.1f} | {statistics.median(times[name]):.1f} | "
+             f"{b / 1e6:.2f} | {b / min(times[name]) / 1e3:.1f} |"
+             for name, (_, b) in stages.items()]
+    return "\n".join([f"| stage alone ({reps} calls, n = {n}) | CPU best [µs] | CPU median [µs] "
+                      "| MB streamed | GB/s at best |", "| --- | --- | --- | --- | --- |", *lines])
+
+
 def main(calls: bool = False, only_stages: bool = False, rounds: int = ROUNDS,
-         steps: int = STEPS) -> str:
+         steps: int = STEPS, traffic: bool = False, profiling: bool = False) -> str:
     prepared = prepare(load_case("en50318-2002"))
     tables = []
+    if profiling:
+        tables.append(profile(prepared, rounds))
+    if traffic:
+        tables.append(compare(prepared, traffic_variants(prepared), "memory traffic", rounds,
+                              steps))
+    if traffic or profiling:
+        body = "\n\n".join(tables)
+        text = (f"Time per step [µs] of the EN 50318 loop (300 km/h), {rounds} interleaved runs "
+                f"of {steps} steps each per variant, wall and thread CPU time:\n\n{body}")
+        print(text)
+        return text
     if not only_stages:
         op = prepared.operator
         empty = np.zeros(0, dtype=np.int64)
@@ -145,7 +249,11 @@ if __name__ == "__main__":
     parser.add_argument("--calls", action="store_true",
                         help="also time the stages compiled as plain @njit calls")
     parser.add_argument("--stages", action="store_true", help="only the time-loop tables")
+    parser.add_argument("--traffic", action="store_true",
+                        help="only the memory-traffic variants (issue 18)")
+    parser.add_argument("--profile", action="store_true",
+                        help="only the stages timed alone, with their bytes")
     parser.add_argument("--rounds", type=int, default=ROUNDS)
     parser.add_argument("--steps", type=int, default=STEPS, help="steps per timed run")
     args = parser.parse_args()
-    main(args.calls, args.stages, args.rounds, args.steps)
+    main(args.calls, args.stages, args.rounds, args.steps, args.traffic, args.profile)

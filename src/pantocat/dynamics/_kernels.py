@@ -74,9 +74,9 @@ class LinearOperator(NamedTuple):
     # The partitioned factor of S (pantocat.fem.partitioned) used by cholesky_solve_inplace; the
     # part arrays are empty when the matrix is too small to partition. Parts' factors are scaled
     # like forward / backward and stored at the parts' global rows.
-    chain_forward: NDArray[np.float64]  # (n, kd+1)
-    chain_backward: NDArray[np.float64]  # (n, kd+1)
-    chain_inv_diag: NDArray[np.float64]  # (n,)
+    chain_forward: NDArray[np.float64]  # (n, kd+1); (0, kd+1) when chain_factor is used
+    chain_backward: NDArray[np.float64]  # (n, kd+1); likewise
+    chain_inv_diag: NDArray[np.float64]  # (n,); likewise
     part_start: NDArray[np.int64]  # (P,)
     part_length: NDArray[np.int64]  # (P,)
     coupling_left: NDArray[np.float64]  # (P-1, kd, kd)
@@ -85,6 +85,21 @@ class LinearOperator(NamedTuple):
     separator_work: NDArray[np.float64]  # ((P-1) kd,) scratch
     spike_meta: NDArray[np.int64]  # (P, 4): left offset, left rows, right offset, right rows
     spike_values: NDArray[np.float64]  # spike windows, each (rows, kd) in row order
+    # The parts' factor as ONE array serving both sweeps (kd = 5; see _unit_factor): S_j = U D Uᵀ
+    # with U unit lower, chain_factor[i, 0] = 1 / D[i], chain_factor[i, k] = U[i + k, i]. Read by
+    # the forward sweep down its diagonals, by the backward sweep along its rows: 48 bytes a row
+    # streamed per step instead of the 104 of chain_forward + chain_backward + chain_inv_diag
+    # (which are then empty). (0, kd+1) when unused (other kd, or built with single_factor=False).
+    chain_factor: NDArray[np.float64]
+    # M x by constant stencils (see _mass_stencils): rows [stencil_rows[0], stencil_rows[1]) are
+    # the zero-free run cut to whole groups of four (two wires' w and theta at a node); row
+    # lo + 4 m + c is stencil_values[c] at offsets sparse_offsets[c % 2], except the rows listed
+    # in stencil_fix_rows (droppers' and steady arms' lumped masses, other element lengths),
+    # which are overwritten with their own values stencil_fix_values. Empty run: not used.
+    stencil_values: NDArray[np.float64]  # (4, 6)
+    stencil_rows: NDArray[np.int64]  # (2,)
+    stencil_fix_rows: NDArray[np.int64]  # (m,)
+    stencil_fix_values: NDArray[np.float64]  # (m, 6)
 
 
 def _scaled_factor(factor_lower: NDArray[np.float64]
@@ -102,13 +117,68 @@ def _scaled_factor(factor_lower: NDArray[np.float64]
     return forward, backward, np.where(diag != 0.0, 1.0 / safe, 0.0)
 
 
+def _unit_factor(factor_lower: NDArray[np.float64]) -> NDArray[np.float64]:
+    """One array for both sweeps of a factor in LAPACK lower storage: S = U D Uᵀ with
+    ``U[j + k, j] = L[j + k, j] / L[j, j]`` stored at ``[j, k]`` and 1 / D = 1 / L[j, j]² at
+    ``[j, 0]`` (zero where the diagonal is, the unused columns of a partitioned factor).
+
+    Forward U y = b: ``y[i] = b[i] - sum_k out[i - k, k] y[i - k]``; backward
+    Uᵀ x = D⁻¹ y: ``x[i] = y[i] out[i, 0] - sum_k out[i, k] x[i + k]``: one multiply-add per row
+    on the dependency chain in both, as with the two scaled copies of :func:`_scaled_factor`.
+    """
+    kd1, n = factor_lower.shape
+    diag = factor_lower[0]
+    safe = np.where(diag != 0.0, diag, 1.0)
+    out = np.zeros((n, kd1))
+    out[:, 0] = np.where(diag != 0.0, 1.0 / (safe * safe), 0.0)
+    for k in range(1, min(kd1, n)):
+        out[: n - k, k] = factor_lower[k, : n - k] / safe[: n - k]
+    return out
+
+
+def _mass_stencils(values: NDArray[np.float64], run: NDArray[np.int64]
+                   ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64],
+                              NDArray[np.float64]]:
+    """Constant stencils of the zero-free rows (see :class:`LinearOperator`).
+
+    M is assembled from element matrices; where the elements along both wires are alike (one
+    length, one mass per length) every group of four rows (both wires' w and theta at a node)
+    repeats the same values, the exceptions being the nodes with lumped masses (droppers' and
+    clamps' halves, steady arms) and other element lengths. The stencil of each of the four rows
+    of a group is its most frequent value row; the others are kept as exceptions. Returns the
+    stencils (4, 6), the run [lo, hi) of whole groups, the exception rows and their values; an
+    empty run where exceptions would be more than a quarter of the rows (then the zero-free
+    rows are as cheap).
+    """
+    lo, hi = int(run[0]), int(run[1])
+    hi = lo + 4 * ((hi - lo) // 4)
+    none = (np.zeros((4, 6)), np.zeros(2, dtype=np.int64), np.zeros(0, dtype=np.int64),
+            np.zeros((0, 6)))
+    if hi - lo < 16:
+        return none
+    stencils = np.zeros((4, 6))
+    for c in range(4):
+        rows, counts = np.unique(values[lo + c:hi:4], axis=0, return_counts=True)
+        stencils[c] = rows[np.argmax(counts)]
+    index = np.arange(lo, hi)
+    differs = (values[lo:hi] != stencils[(index - lo) % 4]).any(axis=1)
+    fix = index[differs]
+    if fix.size > (hi - lo) // 4:
+        return none
+    return stencils, np.array([lo, hi], dtype=np.int64), fix.astype(np.int64), values[fix].copy()
+
+
 def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.float64],
                     coef: NDArray[np.float64],
-                    s_lower: NDArray[np.float64] | None = None) -> LinearOperator:
+                    s_lower: NDArray[np.float64] | None = None, *, single_factor: bool = True,
+                    stencil_mass: bool = True) -> LinearOperator:
     """Build the kernel's operator from LAPACK lower band storage of L and of M.
 
     With ``s_lower`` (S itself, whose factor L is) the solves of the time loop use the
     partitioned factor of :mod:`pantocat.fem.partitioned` when S is large enough.
+    ``single_factor`` and ``stencil_mass`` (the defaults) choose the parts' factor in one array
+    and the stencil mass product where the layout allows; False gives the earlier storage
+    (``benchmarks/kernel_ab.py`` times both).
     """
     kd1, n = factor_lower.shape
     kd = kd1 - 1
@@ -118,6 +188,7 @@ def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.fl
         mass_rows[: n - k, kd + k] = mass_lower[k, : n - k]  # M[i, i + k]
         mass_rows[k:, kd - k] = mass_lower[k, : n - k]  # M[i, i - k]
     values, offsets, run = _sparse_rows(mass_rows)
+    stencils = _mass_stencils(values, run if stencil_mass else np.zeros(2, dtype=np.int64))
     if run[1] > run[0]:
         ell_values, ell_columns = np.zeros((0, 1)), np.zeros((0, 1), dtype=np.int32)
     else:
@@ -127,9 +198,14 @@ def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.fl
         empty_i = np.zeros(0, dtype=np.int64)
         chain = (forward[:0], backward[:0], inv_diag[:0], empty_i, empty_i.copy(),
                  np.zeros((0, kd, kd)), np.zeros((0, kd, kd)), np.zeros((0, 0)), np.zeros(0),
-                 np.zeros((0, 4), dtype=np.int64), np.zeros(0))
+                 np.zeros((0, 4), dtype=np.int64), np.zeros(0), forward[:0])
     else:
-        c_fwd, c_bwd, c_inv = _scaled_factor(parts.factor_lower)
+        if single_factor and kd == 5:
+            c_fact = _unit_factor(parts.factor_lower)
+            c_fwd, c_bwd, c_inv = forward[:0], backward[:0], inv_diag[:0]
+        else:
+            c_fwd, c_bwd, c_inv = _scaled_factor(parts.factor_lower)
+            c_fact = forward[:0]
         meta = np.zeros((parts.n_parts, 4), dtype=np.int64)
         chunks: list[NDArray[np.float64]] = []
         offset = 0
@@ -142,9 +218,9 @@ def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.fl
         chain = (c_fwd, c_bwd, c_inv, parts.part_start.astype(np.int64),
                  parts.part_length.astype(np.int64), parts.coupling_left, parts.coupling_right,
                  parts.separator_inverse, np.zeros(parts.separator_inverse.shape[0]), meta,
-                 np.concatenate(chunks))
+                 np.concatenate(chunks), c_fact)
     return LinearOperator(forward, backward, inv_diag, mass_rows, values, offsets, run,
-                          ell_values, ell_columns, coef, *chain)
+                          ell_values, ell_columns, coef, *chain, *stencils)
 
 
 def _ell_rows(mass_rows: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
@@ -376,6 +452,9 @@ def mass_product(op: LinearOperator, x: NDArray[np.float64], out: NDArray[np.flo
     if hi <= lo:
         band_matvec(op.mass_rows, x, out)
         return
+    if op.stencil_rows[1] > op.stencil_rows[0]:
+        _stencil_mass_product(op, x, out)
+        return
     _band_rows(op.mass_rows, x, out, 0, lo)
     values, offsets = op.sparse_values, op.sparse_offsets
     e0, e1, e2, e3, e4, e5 = (offsets[0, 0], offsets[0, 1], offsets[0, 2], offsets[0, 3],
@@ -394,6 +473,50 @@ def mass_product(op: LinearOperator, x: NDArray[np.float64], out: NDArray[np.flo
                   + values[j, 2] * x[uint64(row + 1 + o2)] + values[j, 3] * x[uint64(row + 1 + o3)]
                   + values[j, 4] * x[uint64(row + 1 + o4)] + values[j, 5] * x[uint64(row + 1 + o5)])
     _band_rows(op.mass_rows, x, out, hi, n)
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def _stencil_mass_product(op: LinearOperator, x: NDArray[np.float64],
+                          out: NDArray[np.float64]) -> None:
+    """out = M x by the constant stencils of :class:`LinearOperator` over their run (four rows a
+    pass, reading only x and out), the exception rows overwritten, the full band elsewhere."""
+    n = x.size
+    lo, hi = op.stencil_rows[0], op.stencil_rows[1]
+    _band_rows(op.mass_rows, x, out, 0, lo)
+    st = op.stencil_values
+    a0, a1, a2, a3, a4, a5 = st[0, 0], st[0, 1], st[0, 2], st[0, 3], st[0, 4], st[0, 5]
+    b0, b1, b2, b3, b4, b5 = st[1, 0], st[1, 1], st[1, 2], st[1, 3], st[1, 4], st[1, 5]
+    c0, c1, c2, c3, c4, c5 = st[2, 0], st[2, 1], st[2, 2], st[2, 3], st[2, 4], st[2, 5]
+    d0, d1, d2, d3, d4, d5 = st[3, 0], st[3, 1], st[3, 2], st[3, 3], st[3, 4], st[3, 5]
+    u1, u2, u3, u4, u5, u6, u7 = (uint64(1), uint64(2), uint64(3), uint64(4), uint64(5),
+                                  uint64(6), uint64(7))  # unsigned offsets (see _four_chains_unit)
+    # even rows couple at offsets (-4, -3, 0, 1, 4, 5), odd rows at (-5, -4, -1, 0, 3, 4)
+    for row in range(lo, hi, 4):
+        i = uint64(row)
+        out[i] = (a0 * x[i - u4] + a1 * x[i - u3] + a2 * x[i] + a3 * x[i + u1] + a4 * x[i + u4]
+                  + a5 * x[i + u5])
+        out[i + u1] = (b0 * x[i - u4] + b1 * x[i - u3] + b2 * x[i] + b3 * x[i + u1] + b4 * x[i + u4]
+                      + b5 * x[i + u5])
+        out[i + u2] = (c0 * x[i - u2] + c1 * x[i - u1] + c2 * x[i + u2] + c3 * x[i + u3]
+                      + c4 * x[i + u6] + c5 * x[i + u7])
+        out[i + u3] = (d0 * x[i - u2] + d1 * x[i - u1] + d2 * x[i + u2] + d3 * x[i + u3]
+                      + d4 * x[i + u6] + d5 * x[i + u7])
+    _stencil_fixes(op.stencil_fix_rows, op.stencil_fix_values, op.sparse_offsets, x, out)
+    _band_rows(op.mass_rows, x, out, hi, n)
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def _stencil_fixes(rows: NDArray[np.int64], values: NDArray[np.float64],
+                   offsets: NDArray[np.int64], x: NDArray[np.float64],
+                   out: NDArray[np.float64]) -> None:
+    """out[r] = (M x)[r] for the exception rows r of the stencil run (their own values)."""
+    for m in range(rows.size):
+        r = rows[m]
+        acc = 0.0
+        o = offsets[r % 2]
+        for k in range(6):
+            acc += values[m, k] * x[r + o[k]]
+        out[r] = acc
 
 
 @njit(cache=True)
@@ -552,6 +675,92 @@ def _four_chains(fwd: NDArray[np.float64], bwd: NDArray[np.float64], inv: NDArra
 
 
 @njit(cache=True, fastmath={"contract"})
+def _four_chains_unit(f: NDArray[np.float64], starts: NDArray[np.int64],
+                      lengths: NDArray[np.int64], b: NDArray[np.float64]) -> None:
+    """:func:`_four_chains` on the one-array factor ``f`` (``LinearOperator.chain_factor``):
+    forward U y = b reading f down its diagonals (``f[i - k, k]``), backward
+    Uᵀ x = D⁻¹ y along its rows; the same register rolling and lockstep."""
+    m = lengths.min()
+    # unsigned offsets: uint64 - int would be a signed index with a wraparound test per load
+    u1, u2, u3, u4, u5 = uint64(1), uint64(2), uint64(3), uint64(4), uint64(5)
+    s0, s1, s2, s3 = starts[0], starts[1], starts[2], starts[3]
+    for j in range(4):
+        for t in range(1, 5):
+            r = starts[j] + t
+            s = b[r]
+            for k in range(t, 0, -1):
+                s -= f[r - k, k] * b[r - k]
+            b[r] = s
+    p1, p2, p3, p4, p5 = b[s0 + 4], b[s0 + 3], b[s0 + 2], b[s0 + 1], b[s0]
+    q1, q2, q3, q4, q5 = b[s1 + 4], b[s1 + 3], b[s1 + 2], b[s1 + 1], b[s1]
+    r1, r2, r3, r4, r5 = b[s2 + 4], b[s2 + 3], b[s2 + 2], b[s2 + 1], b[s2]
+    w1, w2, w3, w4, w5 = b[s3 + 4], b[s3 + 3], b[s3 + 2], b[s3 + 1], b[s3]
+    for t in range(5, m):
+        i = uint64(s0 + t)
+        x = (b[i] - f[i - u5, 5] * p5 - f[i - u4, 4] * p4) - (
+            f[i - u3, 3] * p3 + f[i - u2, 2] * p2) - f[i - u1, 1] * p1
+        b[i] = x
+        p5, p4, p3, p2, p1 = p4, p3, p2, p1, x
+        i = uint64(s1 + t)
+        x = (b[i] - f[i - u5, 5] * q5 - f[i - u4, 4] * q4) - (
+            f[i - u3, 3] * q3 + f[i - u2, 2] * q2) - f[i - u1, 1] * q1
+        b[i] = x
+        q5, q4, q3, q2, q1 = q4, q3, q2, q1, x
+        i = uint64(s2 + t)
+        x = (b[i] - f[i - u5, 5] * r5 - f[i - u4, 4] * r4) - (
+            f[i - u3, 3] * r3 + f[i - u2, 2] * r2) - f[i - u1, 1] * r1
+        b[i] = x
+        r5, r4, r3, r2, r1 = r4, r3, r2, r1, x
+        i = uint64(s3 + t)
+        x = (b[i] - f[i - u5, 5] * w5 - f[i - u4, 4] * w4) - (
+            f[i - u3, 3] * w3 + f[i - u2, 2] * w2) - f[i - u1, 1] * w1
+        b[i] = x
+        w5, w4, w3, w2, w1 = w4, w3, w2, w1, x
+    for j in range(4):
+        for t in range(m, lengths[j]):
+            r = starts[j] + t
+            s = b[r]
+            for k in range(5, 0, -1):
+                s -= f[r - k, k] * b[r - k]
+            b[r] = s
+    # backward: t counts rows from the part's end
+    for j in range(4):
+        last = starts[j] + lengths[j] - 1
+        for t in range(5 + lengths[j] - m):
+            r = last - t
+            s = b[r] * f[r, 0]
+            for k in range(min(5, t), 0, -1):
+                s -= f[r, k] * b[r + k]
+            b[r] = s
+    e0, e1, e2, e3 = s0 + m - 6, s1 + m - 6, s2 + m - 6, s3 + m - 6
+    p1, p2, p3, p4, p5 = b[e0 + 1], b[e0 + 2], b[e0 + 3], b[e0 + 4], b[e0 + 5]
+    q1, q2, q3, q4, q5 = b[e1 + 1], b[e1 + 2], b[e1 + 3], b[e1 + 4], b[e1 + 5]
+    r1, r2, r3, r4, r5 = b[e2 + 1], b[e2 + 2], b[e2 + 3], b[e2 + 4], b[e2 + 5]
+    w1, w2, w3, w4, w5 = b[e3 + 1], b[e3 + 2], b[e3 + 3], b[e3 + 4], b[e3 + 5]
+    for u in range(m - 5):
+        i = uint64(e0 - u)
+        x = (b[i] * f[i, 0] - f[i, 5] * p5 - f[i, 4] * p4) - (
+            f[i, 3] * p3 + f[i, 2] * p2) - f[i, 1] * p1
+        b[i] = x
+        p5, p4, p3, p2, p1 = p4, p3, p2, p1, x
+        i = uint64(e1 - u)
+        x = (b[i] * f[i, 0] - f[i, 5] * q5 - f[i, 4] * q4) - (
+            f[i, 3] * q3 + f[i, 2] * q2) - f[i, 1] * q1
+        b[i] = x
+        q5, q4, q3, q2, q1 = q4, q3, q2, q1, x
+        i = uint64(e2 - u)
+        x = (b[i] * f[i, 0] - f[i, 5] * r5 - f[i, 4] * r4) - (
+            f[i, 3] * r3 + f[i, 2] * r2) - f[i, 1] * r1
+        b[i] = x
+        r5, r4, r3, r2, r1 = r4, r3, r2, r1, x
+        i = uint64(e3 - u)
+        x = (b[i] * f[i, 0] - f[i, 5] * w5 - f[i, 4] * w4) - (
+            f[i, 3] * w3 + f[i, 2] * w2) - f[i, 1] * w1
+        b[i] = x
+        w5, w4, w3, w2, w1 = w4, w3, w2, w1, x
+
+
+@njit(cache=True, fastmath={"contract"})
 def _four_chains_any_kd(fwd: NDArray[np.float64], bwd: NDArray[np.float64],
                         inv: NDArray[np.float64], starts: NDArray[np.int64],
                         lengths: NDArray[np.int64], b: NDArray[np.float64]) -> None:
@@ -604,7 +813,9 @@ def _partitioned_solve(op: LinearOperator, b: NDArray[np.float64]) -> None:
     """b = S⁻¹ b by the partitioned factor (see :mod:`pantocat.fem.partitioned`)."""
     starts, lengths = op.part_start, op.part_length
     kd = op.coupling_left.shape[1]
-    if kd == 5:
+    if op.chain_factor.shape[0] > 0:
+        _four_chains_unit(op.chain_factor, starts, lengths, b)
+    elif kd == 5:
         _four_chains(op.chain_forward, op.chain_backward, op.chain_inv_diag, starts, lengths, b)
     else:
         _four_chains_any_kd(op.chain_forward, op.chain_backward, op.chain_inv_diag, starts,
