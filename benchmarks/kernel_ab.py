@@ -9,9 +9,10 @@ step of each. The variants:
 - mass product: the zero-free rows against the full band (the operator with its zero-free run
   emptied, which makes ``mass_product`` use the whole band);
 - memory traffic (issue 18, item 3; ``--traffic``): the parts' factor in one array for both
-  sweeps against the two scaled copies, and the mass product by constant stencils against the
-  zero-free rows, each alone and both (operators built by ``linear_operator(...,
-  single_factor=, stencil_mass=)``); ``--profile`` times the step's stages alone (mass product,
+  sweeps against the two scaled copies, the mass product by constant stencils against the
+  zero-free rows, each alone and both, and both with the update fused with the next step's
+  M z (operators built by ``linear_operator(..., single_factor=, stencil_mass=,
+  fused_update=)``); ``--profile`` times the step's stages alone (mass product,
   solve, update) with the bytes each streams;
 - stages: ``run_steps`` written as inlined stage functions (issue 14) against the frozen copy of
   the single 371-line loop it replaced (``_run_steps_before.py``), on the EN 50318 case and on
@@ -118,13 +119,13 @@ def stage_variants(prepared: PreparedRun, calls: bool) -> dict[str, Variant]:
     return variants
 
 
-def storage_operator(prepared: PreparedRun, single_factor: bool, stencil_mass: bool
-                     ) -> kernels.LinearOperator:
+def storage_operator(prepared: PreparedRun, single_factor: bool, stencil_mass: bool,
+                     fused_update: bool = False) -> kernels.LinearOperator:
     """The case's operator with the chosen storage of the parts' factor and of M."""
     shared = prepare_shared(prepared.case)
     return kernels.linear_operator(shared.factor, shared.system.mass, prepared.operator.coef,
                                    shared.effective_matrix, single_factor=single_factor,
-                                   stencil_mass=stencil_mass)
+                                   stencil_mass=stencil_mass, fused_update=fused_update)
 
 
 def traffic_variants(prepared: PreparedRun) -> dict[str, Variant]:
@@ -134,6 +135,8 @@ def traffic_variants(prepared: PreparedRun) -> dict[str, Variant]:
         "one factor array": operator_variant(prepared, storage_operator(prepared, True, False)),
         "stencil mass product": operator_variant(prepared, storage_operator(prepared, False, True)),
         "both (default)": operator_variant(prepared, storage_operator(prepared, True, True)),
+        "both, update fused with M z": operator_variant(
+            prepared, storage_operator(prepared, True, True, True)),
     }
 
 
@@ -208,9 +211,9 @@ def main(calls: bool = False, only_stages: bool = False, rounds: int = ROUNDS,
          steps: int = STEPS, traffic: bool = False, profiling: bool = False) -> str:
     prepared = prepare(load_case("en50318-2002"))
     tables = []
-    if profiling:
+    if (profiling or not (traffic or only_stages)):
         tables.append(profile(prepared, rounds))
-    if traffic:
+    if (traffic or not (profiling or only_stages)):
         tables.append(compare(prepared, traffic_variants(prepared), "memory traffic", rounds,
                               steps))
     if traffic or profiling:
@@ -223,13 +226,15 @@ def main(calls: bool = False, only_stages: bool = False, rounds: int = ROUNDS,
         op = prepared.operator
         empty = np.zeros(0, dtype=np.int64)
         single_chain = op._replace(part_start=empty, part_length=empty)
+        zero_free = op._replace(stencil_rows=np.zeros(2, dtype=np.int64))
         full_band = op._replace(sparse_rows=np.zeros(2, dtype=np.int64))
         tables.append(compare(prepared, {
             "partitioned, four chains": operator_variant(prepared, op),
             "single chain": operator_variant(prepared, single_chain)},
             "banded solve S⁻¹ b", rounds, steps))
         tables.append(compare(prepared, {
-            "zero-free rows": operator_variant(prepared, op),
+            "stencils (default)": operator_variant(prepared, op),
+            "zero-free rows": operator_variant(prepared, zero_free),
             "full band": operator_variant(prepared, full_band)}, "mass product M x", rounds, steps))
     tables.append(compare(prepared, stage_variants(prepared, calls), "time loop in stages",
                           rounds, steps))
@@ -250,7 +255,7 @@ if __name__ == "__main__":
                         help="also time the stages compiled as plain @njit calls")
     parser.add_argument("--stages", action="store_true", help="only the time-loop tables")
     parser.add_argument("--traffic", action="store_true",
-                        help="only the memory-traffic variants (issue 18)")
+                        help="only the memory-traffic variants (issue 18; with --profile: both)")
     parser.add_argument("--profile", action="store_true",
                         help="only the stages timed alone, with their bytes")
     parser.add_argument("--rounds", type=int, default=ROUNDS)

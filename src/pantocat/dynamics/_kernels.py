@@ -100,6 +100,9 @@ class LinearOperator(NamedTuple):
     stencil_rows: NDArray[np.int64]  # (2,)
     stencil_fix_rows: NDArray[np.int64]  # (m,)
     stencil_fix_values: NDArray[np.float64]  # (m, 6)
+    # (1,) 1: the update of u, v, a also computes the next step's M z in the same pass over the
+    # vectors (:func:`_update_and_mass`; only with the stencil run), 0 (default): two passes
+    fused_update: NDArray[np.int64]
 
 
 def _scaled_factor(factor_lower: NDArray[np.float64]
@@ -171,14 +174,15 @@ def _mass_stencils(values: NDArray[np.float64], run: NDArray[np.int64]
 def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.float64],
                     coef: NDArray[np.float64],
                     s_lower: NDArray[np.float64] | None = None, *, single_factor: bool = True,
-                    stencil_mass: bool = True) -> LinearOperator:
+                    stencil_mass: bool = True, fused_update: bool = False) -> LinearOperator:
     """Build the kernel's operator from LAPACK lower band storage of L and of M.
 
     With ``s_lower`` (S itself, whose factor L is) the solves of the time loop use the
     partitioned factor of :mod:`pantocat.fem.partitioned` when S is large enough.
     ``single_factor`` and ``stencil_mass`` (the defaults) choose the parts' factor in one array
-    and the stencil mass product where the layout allows; False gives the earlier storage
-    (``benchmarks/kernel_ab.py`` times both).
+    and the stencil mass product where the layout allows, False the earlier storage;
+    ``fused_update`` fuses the update with the next step's M z (:func:`_update_and_mass`; off
+    by default: measured no faster). ``benchmarks/kernel_ab.py --traffic`` times them all.
     """
     kd1, n = factor_lower.shape
     kd = kd1 - 1
@@ -219,8 +223,9 @@ def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.fl
                  parts.part_length.astype(np.int64), parts.coupling_left, parts.coupling_right,
                  parts.separator_inverse, np.zeros(parts.separator_inverse.shape[0]), meta,
                  np.concatenate(chunks), c_fact)
+    fused = np.array([int(fused_update and stencils[1][1] > stencils[1][0])], dtype=np.int64)
     return LinearOperator(forward, backward, inv_diag, mass_rows, values, offsets, run,
-                          ell_values, ell_columns, coef, *chain, *stencils)
+                          ell_values, ell_columns, coef, *chain, *stencils, fused)
 
 
 def _ell_rows(mass_rows: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
@@ -483,7 +488,16 @@ def _stencil_mass_product(op: LinearOperator, x: NDArray[np.float64],
     n = x.size
     lo, hi = op.stencil_rows[0], op.stencil_rows[1]
     _band_rows(op.mass_rows, x, out, 0, lo)
-    st = op.stencil_values
+    _stencil_rows(op.stencil_values, x, out, lo, hi)
+    _stencil_fixes(op.stencil_fix_rows, op.stencil_fix_values, op.sparse_offsets, x, out)
+    _band_rows(op.mass_rows, x, out, hi, n)
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def _stencil_rows(st: NDArray[np.float64], x: NDArray[np.float64], out: NDArray[np.float64],
+                  first: int, last: int) -> None:
+    """out[i] = (M x)[i] by the stencils ``st`` for the groups of four rows in [first, last)
+    (first at a group's start, see :class:`LinearOperator`)."""
     a0, a1, a2, a3, a4, a5 = st[0, 0], st[0, 1], st[0, 2], st[0, 3], st[0, 4], st[0, 5]
     b0, b1, b2, b3, b4, b5 = st[1, 0], st[1, 1], st[1, 2], st[1, 3], st[1, 4], st[1, 5]
     c0, c1, c2, c3, c4, c5 = st[2, 0], st[2, 1], st[2, 2], st[2, 3], st[2, 4], st[2, 5]
@@ -491,18 +505,16 @@ def _stencil_mass_product(op: LinearOperator, x: NDArray[np.float64],
     u1, u2, u3, u4, u5, u6, u7 = (uint64(1), uint64(2), uint64(3), uint64(4), uint64(5),
                                   uint64(6), uint64(7))  # unsigned offsets (see _four_chains_unit)
     # even rows couple at offsets (-4, -3, 0, 1, 4, 5), odd rows at (-5, -4, -1, 0, 3, 4)
-    for row in range(lo, hi, 4):
+    for row in range(first, last, 4):
         i = uint64(row)
         out[i] = (a0 * x[i - u4] + a1 * x[i - u3] + a2 * x[i] + a3 * x[i + u1] + a4 * x[i + u4]
                   + a5 * x[i + u5])
-        out[i + u1] = (b0 * x[i - u4] + b1 * x[i - u3] + b2 * x[i] + b3 * x[i + u1] + b4 * x[i + u4]
-                      + b5 * x[i + u5])
+        out[i + u1] = (b0 * x[i - u4] + b1 * x[i - u3] + b2 * x[i] + b3 * x[i + u1]
+                       + b4 * x[i + u4] + b5 * x[i + u5])
         out[i + u2] = (c0 * x[i - u2] + c1 * x[i - u1] + c2 * x[i + u2] + c3 * x[i + u3]
-                      + c4 * x[i + u6] + c5 * x[i + u7])
+                       + c4 * x[i + u6] + c5 * x[i + u7])
         out[i + u3] = (d0 * x[i - u2] + d1 * x[i - u1] + d2 * x[i + u2] + d3 * x[i + u3]
-                      + d4 * x[i + u6] + d5 * x[i + u7])
-    _stencil_fixes(op.stencil_fix_rows, op.stencil_fix_values, op.sparse_offsets, x, out)
-    _band_rows(op.mass_rows, x, out, hi, n)
+                       + d4 * x[i + u6] + d5 * x[i + u7])
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"})
@@ -1232,15 +1244,17 @@ def _linear_predictor(op: LinearOperator, line: ContactLine, sc: Scheme, z: NDAr
                       fcs: NDArray[np.float64], contact_element: NDArray[np.int64],
                       prev_shape: NDArray[np.float64], mw_dof: NDArray[np.int64],
                       cw_dof: NDArray[np.int64], slack_force: NDArray[np.float64],
-                      prev_dofs: NDArray[np.int64]) -> None:
+                      prev_dofs: NDArray[np.int64], mass_done: bool) -> None:
     """Free motion of the catenary: rhs = S⁻¹ (M z - alpha F[n]) (SIA eq 21, linear part).
 
     u_free = y / q + rhs (module docstring) is step n + 1 without its non-linear forces; y / q is
     recomputed from u, v, a where it is read (cheaper than storing it: one stream less per
     step), so u_free is never stored. - alpha F[n]: HHT's share of the contact forces ``fcs``
-    and the slack droppers' correction forces ``slack_force`` of step n.
+    and the slack droppers' correction forces ``slack_force`` of step n. ``mass_done``: rhs
+    already holds M z (computed by :func:`_update_and_mass` with the previous step's update).
     """
-    mass_product(op, z, rhs)
+    if not mass_done:
+        mass_product(op, z, rhs)
     alpha = sc.alpha
     if alpha != 0.0:
         for c in range(fcs.size):
@@ -1608,10 +1622,12 @@ def _catenary_update(drop: DropperOps, sc: Scheme, n_act: int, u: NDArray[np.flo
                      node_win: NDArray[np.int64], shape: NDArray[np.float64],
                      dofs: NDArray[np.int64], slot_of: NDArray[np.int64],
                      comp_of: NDArray[np.int64], active: NDArray[np.int64],
-                     sb: NDArray[np.float64]) -> None:
+                     sb: NDArray[np.float64], vector_loop: bool) -> None:
     """u[n+1] = u_free + (1 + alpha) sum_i f_i S⁻¹ b_i (SIA eq 21), then Newmark's
     update of v and a, fused with the predictor term z of the next step (see
-    :func:`_predictor_term`); stores the slack droppers' correction forces (state.slack_force)."""
+    :func:`_predictor_term`); stores the slack droppers' correction forces (state.slack_force).
+    Without ``vector_loop`` only rhs gets the forces' columns (:func:`_update_and_mass` then
+    does the rest)."""
     beta1 = sc.beta1
     n_c = fcs.size
     for c in range(n_c):
@@ -1639,6 +1655,8 @@ def _catenary_update(drop: DropperOps, sc: Scheme, n_act: int, u: NDArray[np.flo
         ptr0 = col_ptr[d]
         for i in range(col_ptr[d + 1] - ptr0):
             rhs[start + i] += beta1 * c_d * col_val[ptr0 + i]
+    if not vector_loop:
+        return
     a0, a2, a3, dt, gamma = sc.a0, sc.a2, sc.a3, sc.dt, sc.gamma
     y_u, y_v, y_a, inv_q = sc.y_u, sc.y_v, sc.y_a, sc.inv_q
     x_u, x_v, x_a, p_over_q = sc.x_u, sc.x_v, sc.x_a, sc.p_over_q
@@ -1651,6 +1669,60 @@ def _catenary_update(drop: DropperOps, sc: Scheme, n_act: int, u: NDArray[np.flo
         a[i] = a_new
         yi = y_u * u_new + y_v * v_new + y_a * a_new
         z[i] = x_u * u_new + x_v * v_new + x_a * a_new - p_over_q * yi
+
+
+FUSED_BLOCK = 256
+"""Rows per block of :func:`_update_and_mass`: its five vectors' blocks (10 kB) stay in L1."""
+
+
+@njit(cache=True, inline="always")
+def _update_rows(sc: Scheme, u: NDArray[np.float64], v: NDArray[np.float64],
+                 a: NDArray[np.float64], rhs: NDArray[np.float64], z: NDArray[np.float64],
+                 first: int, last: int) -> None:
+    """Rows [first, last) of the update of :func:`_catenary_update` (the same arithmetic)."""
+    a0, a2, a3, dt, gamma = sc.a0, sc.a2, sc.a3, sc.dt, sc.gamma
+    y_u, y_v, y_a, inv_q = sc.y_u, sc.y_v, sc.y_a, sc.inv_q
+    x_u, x_v, x_a, p_over_q = sc.x_u, sc.x_v, sc.x_a, sc.p_over_q
+    for row in range(first, last):
+        # unsigned: first is not known to be >= 0 here, and the wraparound test of a signed
+        # index would keep the loop from being vectorised (3.5 times slower, measured)
+        i = uint64(row)
+        u_new = _y_over_q(u, v, a, i, y_u, y_v, y_a, inv_q) + rhs[i]
+        a_new = a0 * (u_new - u[i]) - a2 * v[i] - a3 * a[i]
+        v_new = v[i] + dt * ((1.0 - gamma) * a[i] + gamma * a_new)
+        u[i] = u_new
+        v[i] = v_new
+        a[i] = a_new
+        yi = y_u * u_new + y_v * v_new + y_a * a_new
+        z[i] = x_u * u_new + x_v * v_new + x_a * a_new - p_over_q * yi
+
+
+@njit(cache=True)
+def _update_and_mass(op: LinearOperator, sc: Scheme, u: NDArray[np.float64],
+                     v: NDArray[np.float64], a: NDArray[np.float64], rhs: NDArray[np.float64],
+                     z: NDArray[np.float64]) -> None:
+    """The update's vector loop (:func:`_catenary_update`) and the next step's rhs = M z
+    (:func:`_stencil_mass_product`) in one pass over the vectors, by blocks of
+    :data:`FUSED_BLOCK` rows: each block is updated, then the stencils run over the block
+    eight rows behind (they reach seven rows ahead), reading z and writing rhs while the block
+    is in L1; the update of a block reads rhs before the product overwrites it. (Row by row,
+    interleaved, the two loops lose their SIMD vectorisation and cost 3.5 times the two
+    passes.) The band rows at the ends and the exception rows follow, z being complete then."""
+    n = u.size
+    lo, hi = op.stencil_rows[0], op.stencil_rows[1]
+    done = min(lo + 8, n)
+    _update_rows(sc, u, v, a, rhs, z, 0, done)
+    for start in range(lo, hi, FUSED_BLOCK):
+        end = min(start + FUSED_BLOCK, hi)
+        ahead = min(end + 8, n)
+        _update_rows(sc, u, v, a, rhs, z, done, ahead)
+        done = ahead
+        # a call, not inlined: its 24 stencil values would crowd the update's registers
+        _stencil_rows(op.stencil_values, z, rhs, start, end)
+    _update_rows(sc, u, v, a, rhs, z, done, n)
+    _band_rows(op.mass_rows, z, rhs, 0, lo)
+    _band_rows(op.mass_rows, z, rhs, hi, n)
+    _stencil_fixes(op.stencil_fix_rows, op.stencil_fix_values, op.sparse_offsets, z, rhs)
 
 
 @njit(cache=True, inline="always")
@@ -1725,6 +1797,8 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
 
     # z of the first step; later steps get it from the fused update loop
     _predictor_term(u, v, a, sc, z)
+    fused = op.fused_update[0] == 1
+    mass_done = False  # rhs holds M z (the first step of a call computes it)
 
     for k in range(k_begin + 1, k_end + 1):
         t = k * sc.dt
@@ -1734,7 +1808,7 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
 
         _linear_predictor(op, line, sc, z, rhs, point_wire, fcs, state.contact_element,
                           state.prev_shape, drop.mw_dof, drop.cw_dof, state.slack_force,
-                          prev_dofs)
+                          prev_dofs, mass_done)
         _pantograph_predictor(panto, sc, k, row_prev, up, vp, ap, fcs, point_dofs, weights,
                               work.rhs_p, work.up_free)
         if _contact_geometry(line, sc, x_ref, row_now, points.offset, point_wire, point_dofs,
@@ -1754,7 +1828,11 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
             fcs[c] = work.small_b[c] if touching[c] == 1 else 0.0
         _count_step(counters, points.pantograph, fcs, iterations, converged, n_panto)
         _catenary_update(drop, sc, n_act, u, v, a, rhs, z, fcs, state.slack_force, node_cols,
-                         node_win, shape, dofs, slot_of, comp_of, work.active, work.small_b)
+                         node_win, shape, dofs, slot_of, comp_of, work.active, work.small_b,
+                         not fused)
+        if fused:  # the update and the next step's M z in one pass
+            _update_and_mass(op, sc, u, v, a, rhs, z)
+            mass_done = True
         if not moving_load:  # no pantograph under a moving force
             _pantograph_update(sc, up, vp, ap, work.up_free, panto.s_inv, fcs, point_dofs,
                                weight)
