@@ -1687,7 +1687,7 @@ def _update_rows(sc: Scheme, u: NDArray[np.float64], v: NDArray[np.float64],
         # unsigned: first is not known to be >= 0 here, and the wraparound test of a signed
         # index would keep the loop from being vectorised (3.5 times slower, measured)
         i = uint64(row)
-        u_new = _y_over_q(u, v, a, i, y_u, y_v, y_a, inv_q) + rhs[i]
+        u_new = (y_u * u[i] + y_v * v[i] + y_a * a[i]) * inv_q + rhs[i]  # _y_over_q + rhs
         a_new = a0 * (u_new - u[i]) - a2 * v[i] - a3 * a[i]
         v_new = v[i] + dt * ((1.0 - gamma) * a[i] + gamma * a_new)
         u[i] = u_new
