@@ -10,10 +10,11 @@ step of each. The variants:
   emptied, which makes ``mass_product`` use the whole band);
 - memory traffic (issue 18, item 3; ``--traffic``): the parts' factor in one array for both
   sweeps against the two scaled copies, the mass product by constant stencils against the
-  zero-free rows, each alone and both, and both with the update fused with the next step's
-  M z (operators built by ``linear_operator(..., single_factor=, stencil_mass=,
-  fused_update=)``); ``--profile`` times the step's stages alone (mass product,
-  solve, update) with the bytes each streams;
+  zero-free rows, each alone and both (operators built by ``linear_operator(...,
+  single_factor=, stencil_mass=)``), and both with the update fused with the next step's M z
+  (``run_steps_fused``, built here from the kernel's source; measured, not adopted), with the
+  contact force of each against the first over the timed steps; ``--profile`` times the
+  step's stages alone (mass product, solve, update) with the bytes each streams;
 - stages: ``run_steps`` written as inlined stage functions (issue 14) against the frozen copy of
   the single 371-line loop it replaced (``_run_steps_before.py``), on the EN 50318 case and on
   the two-pantograph case (two contact points); with ``--calls`` also the stages compiled as
@@ -26,6 +27,7 @@ Run: ``python benchmarks/kernel_ab.py [--calls] [--stages] [--traffic] [--profil
 from __future__ import annotations
 
 import argparse
+import inspect
 import statistics
 import sys
 import time
@@ -35,7 +37,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
+from numpy.typing import NDArray
 
 from pantocat.dynamics import _kernels as kernels
 from pantocat.dynamics.simulate import PreparedRun, _initial_state, _recorder, _workspace, prepare
@@ -119,13 +122,108 @@ def stage_variants(prepared: PreparedRun, calls: bool) -> dict[str, Variant]:
     return variants
 
 
-def storage_operator(prepared: PreparedRun, single_factor: bool, stencil_mass: bool,
-                     fused_update: bool = False) -> kernels.LinearOperator:
+def storage_operator(prepared: PreparedRun, single_factor: bool, stencil_mass: bool
+                     ) -> kernels.LinearOperator:
     """The case's operator with the chosen storage of the parts' factor and of M."""
     shared = prepare_shared(prepared.case)
     return kernels.linear_operator(shared.factor, shared.system.mass, prepared.operator.coef,
                                    shared.effective_matrix, single_factor=single_factor,
-                                   stencil_mass=stencil_mass, fused_update=fused_update)
+                                   stencil_mass=stencil_mass)
+
+
+# ---- the update fused with the next step's M z (measured, not adopted) ---------------------
+
+FUSED_BLOCK = 256
+"""Rows per block of :func:`_update_and_mass`: its five vectors' blocks (10 kB) stay in L1."""
+
+
+@njit(inline="always")
+def _update_rows(sc: kernels.Scheme, u: NDArray[np.float64], v: NDArray[np.float64],
+                 a: NDArray[np.float64], rhs: NDArray[np.float64], z: NDArray[np.float64],
+                 first: int, last: int) -> None:
+    """Rows [first, last) of the update of :func:`kernels._catenary_update` (same arithmetic)."""
+    a0, a2, a3, dt, gamma = sc.a0, sc.a2, sc.a3, sc.dt, sc.gamma
+    y_u, y_v, y_a, inv_q = sc.y_u, sc.y_v, sc.y_a, sc.inv_q
+    x_u, x_v, x_a, p_over_q = sc.x_u, sc.x_v, sc.x_a, sc.p_over_q
+    for row in range(first, last):
+        # unsigned: first is not known to be >= 0 here, and the wraparound test of a signed
+        # index would keep the loop from being vectorised (3.5 times slower, measured)
+        i = uint64(row)
+        u_new = (y_u * u[i] + y_v * v[i] + y_a * a[i]) * inv_q + rhs[i]  # _y_over_q + rhs
+        a_new = a0 * (u_new - u[i]) - a2 * v[i] - a3 * a[i]
+        v_new = v[i] + dt * ((1.0 - gamma) * a[i] + gamma * a_new)
+        u[i] = u_new
+        v[i] = v_new
+        a[i] = a_new
+        yi = y_u * u_new + y_v * v_new + y_a * a_new
+        z[i] = x_u * u_new + x_v * v_new + x_a * a_new - p_over_q * yi
+
+
+@njit
+def _update_and_mass(op: kernels.LinearOperator, sc: kernels.Scheme, u: NDArray[np.float64],
+                     v: NDArray[np.float64], a: NDArray[np.float64], rhs: NDArray[np.float64],
+                     z: NDArray[np.float64]) -> None:
+    """The update's vector loop (:func:`kernels._catenary_update`) and the next step's rhs = M z
+    (:func:`kernels._stencil_mass_product`) in one pass over the vectors, by blocks of
+    :data:`FUSED_BLOCK` rows: each block is updated, then the stencils run over the block
+    eight rows behind (they reach seven rows ahead), reading z and writing rhs while the block
+    is in L1; the update of a block reads rhs before the product overwrites it. (Row by row,
+    interleaved, the two loops lose their SIMD vectorisation and cost 3.5 times the two
+    passes.) The band rows at the ends and the exception rows follow, z being complete then."""
+    n = u.size
+    lo, hi = op.stencil_rows[0], op.stencil_rows[1]
+    done = min(lo + 8, n)
+    _update_rows(sc, u, v, a, rhs, z, 0, done)
+    for start in range(lo, hi, FUSED_BLOCK):
+        end = min(start + FUSED_BLOCK, hi)
+        ahead = min(end + 8, n)
+        _update_rows(sc, u, v, a, rhs, z, done, ahead)
+        done = ahead
+        # a call, not inlined: its 24 stencil values would crowd the update's registers
+        kernels._stencil_rows(op.stencil_values, z, rhs, start, end)
+    _update_rows(sc, u, v, a, rhs, z, done, n)
+    kernels._band_rows(op.mass_rows, z, rhs, 0, lo)
+    kernels._band_rows(op.mass_rows, z, rhs, hi, n)
+    kernels._stencil_fixes(op.stencil_fix_rows, op.stencil_fix_values, op.sparse_offsets, z, rhs)
+
+
+def _source(function: Any) -> str:
+    """Source of a kernel without its decorator."""
+    lines = inspect.getsource(function.py_func).splitlines()
+    return "\n".join(line for line in lines if not line.startswith("@njit")) + "\n"
+
+
+def _edit(text: str, old: str, new: str) -> str:
+    if text.count(old) != 1:
+        raise RuntimeError(f"kernel source changed: {old!r} not found once")
+    return text.replace(old, new)
+
+
+def run_steps_fused() -> Callable[..., None]:
+    """``run_steps`` with the update's vector loop and the next step's M z in one pass
+    (:func:`_update_and_mass`): built from the kernel's own source (so it follows the kernel)
+    with the mass product moved out of ``_linear_predictor`` (done before the first step and by
+    each update) and the vector loop cut from ``_catenary_update``. Needs the stencil run."""
+    names: dict[str, Any] = dict(vars(kernels))
+    names.update(_update_rows=_update_rows, _update_and_mass=_update_and_mass)
+    predictor = _edit(_source(kernels._linear_predictor), "    mass_product(op, z, rhs)\n", "")
+    predictor = _edit(predictor, "def _linear_predictor(", "def _linear_predictor_fused(")
+    update = _source(kernels._catenary_update)
+    update = update[:update.index("    a0, a2, a3, dt, gamma = sc.a0")]
+    update = _edit(update, "def _catenary_update(", "def _catenary_columns(")
+    loop = _source(kernels.run_steps)
+    loop = _edit(loop, "    _predictor_term(u, v, a, sc, z)\n",
+                 "    _predictor_term(u, v, a, sc, z)\n    mass_product(op, z, rhs)\n")
+    loop = _edit(loop, "_linear_predictor(", "_linear_predictor_fused(")
+    loop = _edit(loop, "_catenary_update(", "_catenary_columns(")
+    loop = _edit(loop, "work.active, work.small_b)\n",
+                 "work.active, work.small_b)\n        _update_and_mass(op, sc, u, v, a, rhs, z)\n")
+    loop = _edit(loop, "def run_steps(", "def run_steps_fused(")
+    for text, inline in ((predictor, True), (update, True), (loop, False)):
+        exec(compile(text, "<kernel_ab fused>", "exec"), names)
+        name = text[text.index("def ") + 4:text.index("(")]
+        names[name] = njit(inline="always")(names[name]) if inline else njit(names[name])
+    return names["run_steps_fused"]  # type: ignore[no-any-return]
 
 
 def traffic_variants(prepared: PreparedRun) -> dict[str, Variant]:
@@ -135,9 +233,25 @@ def traffic_variants(prepared: PreparedRun) -> dict[str, Variant]:
         "one factor array": operator_variant(prepared, storage_operator(prepared, True, False)),
         "stencil mass product": operator_variant(prepared, storage_operator(prepared, False, True)),
         "both (default)": operator_variant(prepared, storage_operator(prepared, True, True)),
-        "both, update fused with M z": operator_variant(
-            prepared, storage_operator(prepared, True, True, True)),
+        "both, update fused with M z": Variant(run_steps_fused(), prepared.operator,
+                                               prepared.line, prepared.droppers),
     }
+
+
+def agreement(prepared: PreparedRun, variants: dict[str, Variant], steps: int) -> str:
+    """Largest difference [N] of each variant's contact force from the first variant's over
+    ``steps`` steps, and whether it is bit-identical."""
+    forces = []
+    for variant in variants.values():
+        state, work, rec = _initial_state(prepared), _workspace(prepared), _recorder(prepared)
+        variant.kernel(variant.operator, variant.line, prepared.points, variant.droppers,
+                       prepared.pantograph, state, work, rec, 0, steps)
+        forces.append(rec.contact_force.copy())
+    lines = [f"| {name} | {np.max(np.abs(f - forces[0])):.1e} | "
+             f"{'yes' if np.array_equal(f, forces[0]) else 'no'} |"
+             for name, f in zip(variants, forces, strict=True)]
+    return "\n".join([f"| contact force over {steps} steps | max difference [N] | "
+                      "bit-identical |", "| --- | --- | --- |", *lines])
 
 
 # not cached: Numba's cache of a caller is not invalidated when a kernel it calls changes
@@ -214,8 +328,9 @@ def main(calls: bool = False, only_stages: bool = False, rounds: int = ROUNDS,
     if (profiling or not (traffic or only_stages)):
         tables.append(profile(prepared, rounds))
     if (traffic or not (profiling or only_stages)):
-        tables.append(compare(prepared, traffic_variants(prepared), "memory traffic", rounds,
-                              steps))
+        variants = traffic_variants(prepared)
+        tables.append(compare(prepared, variants, "memory traffic", rounds, steps))
+        tables.append(agreement(prepared, variants, steps))
     if traffic or profiling:
         body = "\n\n".join(tables)
         text = (f"Time per step [µs] of the EN 50318 loop (300 km/h), {rounds} interleaved runs "

@@ -1,9 +1,8 @@
 """The time step's low-traffic building blocks (issue 18, item 3) against independent references.
 
-The parts' factor in one array (``chain_factor``, S_j = U D Uᵀ), the mass product by constant
-stencils with exception rows, and the update fused with the next step's M z, each compared with
-SciPy's banded solve, the NumPy band product :func:`pantocat.fem.banded.band_matvec` and the
-Newmark update written here in NumPy. The catenary is three EN 50318 spans (0.25 m elements,
+The parts' factor in one array (``chain_factor``, S_j = U D Uᵀ) and the mass product by constant
+stencils with exception rows, compared with SciPy's banded solve and the NumPy band product
+:func:`pantocat.fem.banded.band_matvec`. The catenary is three EN 50318 spans (0.25 m elements,
 kd = 5, 2900 DOFs): large enough to be partitioned into four chains.
 """
 
@@ -75,7 +74,7 @@ def test_one_factor_array_solves_like_lapack_and_the_two_copies(
     op = _operator(catenary)
     two = _operator(catenary, single_factor=False)
     assert op.part_start.size == kernels.CHAINS and op.chain_factor.shape[0] > 0
-    assert op.chain_forward.shape[0] == 0 and two.chain_factor.shape[0] == 0
+    assert two.chain_factor.shape[0] == 0  # the two scaled copies: the earlier sweeps
     b = np.random.default_rng(6).normal(size=op.inv_diag.size)
     expected = scipy.linalg.cho_solve_banded(
         (scipy.linalg.cholesky_banded(catenary[1], lower=True), True), b)
@@ -87,25 +86,18 @@ def test_one_factor_array_solves_like_lapack_and_the_two_copies(
     assert np.max(np.abs(x - x_two)) <= RTOL * scale
 
 
-def test_fused_update_equals_update_then_mass_product(
-        catenary: tuple[NDArray[np.float64], ...]) -> None:
-    op = _operator(catenary, fused_update=True)
-    assert op.fused_update[0] == 1
-    n = op.inv_diag.size
-    rng = np.random.default_rng(7)
-    u, v, a = rng.normal(size=n) * 1e-3, rng.normal(size=n) * 1e-2, rng.normal(size=n)
-    rhs = rng.normal(size=n) * 1e-3
-    coef = op.coef
-    # the update written out in NumPy (module docstring of _kernels: y / q + rhs, Newmark)
-    sc = kernels._scheme(coef)
-    y = sc.y_u * u + sc.y_v * v + sc.y_a * a
-    u_new = y * sc.inv_q + rhs
-    a_new = sc.a0 * (u_new - u) - sc.a2 * v - sc.a3 * a
-    v_new = v + sc.dt * ((1.0 - sc.gamma) * a + sc.gamma * a_new)
-    y_new = sc.y_u * u_new + sc.y_v * v_new + sc.y_a * a_new
-    z_new = sc.x_u * u_new + sc.x_v * v_new + sc.x_a * a_new - sc.p_over_q * y_new
-    z = np.full(n, np.nan)
-    kernels._update_and_mass(op, sc, u, v, a, rhs, z)
-    for got, want in ((u, u_new), (v, v_new), (a, a_new), (z, z_new),
-                      (rhs, band_matvec(catenary[0], z_new))):
-        assert np.max(np.abs(got - want)) <= RTOL * np.max(np.abs(want))
+def test_irregular_mass_keeps_the_zero_free_rows(catenary: tuple[NDArray[np.float64], ...]
+                                                 ) -> None:
+    # every column of M scaled by its own factor (as if each element had its own mass): no
+    # stencil repeats, so the operator must fall back to the zero-free rows, still exact
+    mass, s_lower, coef = catenary
+    rng = np.random.default_rng(8)
+    irregular = mass * rng.uniform(0.9, 1.1, size=mass.shape[1])
+    op = _operator((irregular, s_lower, coef))
+    assert op.stencil_rows[1] == op.stencil_rows[0]
+    assert op.sparse_rows[1] > op.sparse_rows[0]
+    x = rng.normal(size=mass.shape[1])
+    out = np.full(x.size, np.nan)
+    kernels.mass_product(op, x, out)
+    expected = band_matvec(irregular, x)
+    assert np.max(np.abs(out - expected)) <= RTOL * np.max(np.abs(expected))

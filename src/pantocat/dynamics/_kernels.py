@@ -74,9 +74,9 @@ class LinearOperator(NamedTuple):
     # The partitioned factor of S (pantocat.fem.partitioned) used by cholesky_solve_inplace; the
     # part arrays are empty when the matrix is too small to partition. Parts' factors are scaled
     # like forward / backward and stored at the parts' global rows.
-    chain_forward: NDArray[np.float64]  # (n, kd+1); (0, kd+1) when chain_factor is used
-    chain_backward: NDArray[np.float64]  # (n, kd+1); likewise
-    chain_inv_diag: NDArray[np.float64]  # (n,); likewise
+    chain_forward: NDArray[np.float64]  # (n, kd+1)
+    chain_backward: NDArray[np.float64]  # (n, kd+1)
+    chain_inv_diag: NDArray[np.float64]  # (n,)
     part_start: NDArray[np.int64]  # (P,)
     part_length: NDArray[np.int64]  # (P,)
     coupling_left: NDArray[np.float64]  # (P-1, kd, kd)
@@ -89,7 +89,8 @@ class LinearOperator(NamedTuple):
     # with U unit lower, chain_factor[i, 0] = 1 / D[i], chain_factor[i, k] = U[i + k, i]. Read by
     # the forward sweep down its diagonals, by the backward sweep along its rows: 48 bytes a row
     # streamed per step instead of the 104 of chain_forward + chain_backward + chain_inv_diag
-    # (which are then empty). (0, kd+1) when unused (other kd, or built with single_factor=False).
+    # (kept, unread by the CPU loop, for the GPU backend). (0, kd+1) when unused (other kd, or
+    # built with single_factor=False): the loop then sweeps the two scaled copies.
     chain_factor: NDArray[np.float64]
     # M x by constant stencils (see _mass_stencils): rows [stencil_rows[0], stencil_rows[1]) are
     # the zero-free run cut to whole groups of four (two wires' w and theta at a node); row
@@ -100,9 +101,6 @@ class LinearOperator(NamedTuple):
     stencil_rows: NDArray[np.int64]  # (2,)
     stencil_fix_rows: NDArray[np.int64]  # (m,)
     stencil_fix_values: NDArray[np.float64]  # (m, 6)
-    # (1,) 1: the update of u, v, a also computes the next step's M z in the same pass over the
-    # vectors (:func:`_update_and_mass`; only with the stencil run), 0 (default): two passes
-    fused_update: NDArray[np.int64]
 
 
 def _scaled_factor(factor_lower: NDArray[np.float64]
@@ -174,15 +172,14 @@ def _mass_stencils(values: NDArray[np.float64], run: NDArray[np.int64]
 def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.float64],
                     coef: NDArray[np.float64],
                     s_lower: NDArray[np.float64] | None = None, *, single_factor: bool = True,
-                    stencil_mass: bool = True, fused_update: bool = False) -> LinearOperator:
+                    stencil_mass: bool = True) -> LinearOperator:
     """Build the kernel's operator from LAPACK lower band storage of L and of M.
 
     With ``s_lower`` (S itself, whose factor L is) the solves of the time loop use the
     partitioned factor of :mod:`pantocat.fem.partitioned` when S is large enough.
     ``single_factor`` and ``stencil_mass`` (the defaults) choose the parts' factor in one array
-    and the stencil mass product where the layout allows, False the earlier storage;
-    ``fused_update`` fuses the update with the next step's M z (:func:`_update_and_mass`; off
-    by default: measured no faster). ``benchmarks/kernel_ab.py --traffic`` times them all.
+    and the stencil mass product where the layout allows, False the earlier storage
+    (``benchmarks/kernel_ab.py --traffic`` times them all).
     """
     kd1, n = factor_lower.shape
     kd = kd1 - 1
@@ -204,12 +201,10 @@ def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.fl
                  np.zeros((0, kd, kd)), np.zeros((0, kd, kd)), np.zeros((0, 0)), np.zeros(0),
                  np.zeros((0, 4), dtype=np.int64), np.zeros(0), forward[:0])
     else:
-        if single_factor and kd == 5:
-            c_fact = _unit_factor(parts.factor_lower)
-            c_fwd, c_bwd, c_inv = forward[:0], backward[:0], inv_diag[:0]
-        else:
-            c_fwd, c_bwd, c_inv = _scaled_factor(parts.factor_lower)
-            c_fact = forward[:0]
+        # the scaled copies stay for other readers (the GPU backend stacks them); the CPU loop
+        # streams only chain_factor when there is one
+        c_fwd, c_bwd, c_inv = _scaled_factor(parts.factor_lower)
+        c_fact = _unit_factor(parts.factor_lower) if single_factor and kd == 5 else forward[:0]
         meta = np.zeros((parts.n_parts, 4), dtype=np.int64)
         chunks: list[NDArray[np.float64]] = []
         offset = 0
@@ -223,9 +218,8 @@ def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.fl
                  parts.part_length.astype(np.int64), parts.coupling_left, parts.coupling_right,
                  parts.separator_inverse, np.zeros(parts.separator_inverse.shape[0]), meta,
                  np.concatenate(chunks), c_fact)
-    fused = np.array([int(fused_update and stencils[1][1] > stencils[1][0])], dtype=np.int64)
     return LinearOperator(forward, backward, inv_diag, mass_rows, values, offsets, run,
-                          ell_values, ell_columns, coef, *chain, *stencils, fused)
+                          ell_values, ell_columns, coef, *chain, *stencils)
 
 
 def _ell_rows(mass_rows: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
@@ -1244,17 +1238,15 @@ def _linear_predictor(op: LinearOperator, line: ContactLine, sc: Scheme, z: NDAr
                       fcs: NDArray[np.float64], contact_element: NDArray[np.int64],
                       prev_shape: NDArray[np.float64], mw_dof: NDArray[np.int64],
                       cw_dof: NDArray[np.int64], slack_force: NDArray[np.float64],
-                      prev_dofs: NDArray[np.int64], mass_done: bool) -> None:
+                      prev_dofs: NDArray[np.int64]) -> None:
     """Free motion of the catenary: rhs = S⁻¹ (M z - alpha F[n]) (SIA eq 21, linear part).
 
     u_free = y / q + rhs (module docstring) is step n + 1 without its non-linear forces; y / q is
     recomputed from u, v, a where it is read (cheaper than storing it: one stream less per
     step), so u_free is never stored. - alpha F[n]: HHT's share of the contact forces ``fcs``
-    and the slack droppers' correction forces ``slack_force`` of step n. ``mass_done``: rhs
-    already holds M z (computed by :func:`_update_and_mass` with the previous step's update).
+    and the slack droppers' correction forces ``slack_force`` of step n.
     """
-    if not mass_done:
-        mass_product(op, z, rhs)
+    mass_product(op, z, rhs)
     alpha = sc.alpha
     if alpha != 0.0:
         for c in range(fcs.size):
@@ -1622,12 +1614,10 @@ def _catenary_update(drop: DropperOps, sc: Scheme, n_act: int, u: NDArray[np.flo
                      node_win: NDArray[np.int64], shape: NDArray[np.float64],
                      dofs: NDArray[np.int64], slot_of: NDArray[np.int64],
                      comp_of: NDArray[np.int64], active: NDArray[np.int64],
-                     sb: NDArray[np.float64], vector_loop: bool) -> None:
+                     sb: NDArray[np.float64]) -> None:
     """u[n+1] = u_free + (1 + alpha) sum_i f_i S⁻¹ b_i (SIA eq 21), then Newmark's
     update of v and a, fused with the predictor term z of the next step (see
-    :func:`_predictor_term`); stores the slack droppers' correction forces (state.slack_force).
-    Without ``vector_loop`` only rhs gets the forces' columns (:func:`_update_and_mass` then
-    does the rest)."""
+    :func:`_predictor_term`); stores the slack droppers' correction forces (state.slack_force)."""
     beta1 = sc.beta1
     n_c = fcs.size
     for c in range(n_c):
@@ -1655,8 +1645,6 @@ def _catenary_update(drop: DropperOps, sc: Scheme, n_act: int, u: NDArray[np.flo
         ptr0 = col_ptr[d]
         for i in range(col_ptr[d + 1] - ptr0):
             rhs[start + i] += beta1 * c_d * col_val[ptr0 + i]
-    if not vector_loop:
-        return
     a0, a2, a3, dt, gamma = sc.a0, sc.a2, sc.a3, sc.dt, sc.gamma
     y_u, y_v, y_a, inv_q = sc.y_u, sc.y_v, sc.y_a, sc.inv_q
     x_u, x_v, x_a, p_over_q = sc.x_u, sc.x_v, sc.x_a, sc.p_over_q
@@ -1669,60 +1657,6 @@ def _catenary_update(drop: DropperOps, sc: Scheme, n_act: int, u: NDArray[np.flo
         a[i] = a_new
         yi = y_u * u_new + y_v * v_new + y_a * a_new
         z[i] = x_u * u_new + x_v * v_new + x_a * a_new - p_over_q * yi
-
-
-FUSED_BLOCK = 256
-"""Rows per block of :func:`_update_and_mass`: its five vectors' blocks (10 kB) stay in L1."""
-
-
-@njit(cache=True, inline="always")
-def _update_rows(sc: Scheme, u: NDArray[np.float64], v: NDArray[np.float64],
-                 a: NDArray[np.float64], rhs: NDArray[np.float64], z: NDArray[np.float64],
-                 first: int, last: int) -> None:
-    """Rows [first, last) of the update of :func:`_catenary_update` (the same arithmetic)."""
-    a0, a2, a3, dt, gamma = sc.a0, sc.a2, sc.a3, sc.dt, sc.gamma
-    y_u, y_v, y_a, inv_q = sc.y_u, sc.y_v, sc.y_a, sc.inv_q
-    x_u, x_v, x_a, p_over_q = sc.x_u, sc.x_v, sc.x_a, sc.p_over_q
-    for row in range(first, last):
-        # unsigned: first is not known to be >= 0 here, and the wraparound test of a signed
-        # index would keep the loop from being vectorised (3.5 times slower, measured)
-        i = uint64(row)
-        u_new = (y_u * u[i] + y_v * v[i] + y_a * a[i]) * inv_q + rhs[i]  # _y_over_q + rhs
-        a_new = a0 * (u_new - u[i]) - a2 * v[i] - a3 * a[i]
-        v_new = v[i] + dt * ((1.0 - gamma) * a[i] + gamma * a_new)
-        u[i] = u_new
-        v[i] = v_new
-        a[i] = a_new
-        yi = y_u * u_new + y_v * v_new + y_a * a_new
-        z[i] = x_u * u_new + x_v * v_new + x_a * a_new - p_over_q * yi
-
-
-@njit(cache=True)
-def _update_and_mass(op: LinearOperator, sc: Scheme, u: NDArray[np.float64],
-                     v: NDArray[np.float64], a: NDArray[np.float64], rhs: NDArray[np.float64],
-                     z: NDArray[np.float64]) -> None:
-    """The update's vector loop (:func:`_catenary_update`) and the next step's rhs = M z
-    (:func:`_stencil_mass_product`) in one pass over the vectors, by blocks of
-    :data:`FUSED_BLOCK` rows: each block is updated, then the stencils run over the block
-    eight rows behind (they reach seven rows ahead), reading z and writing rhs while the block
-    is in L1; the update of a block reads rhs before the product overwrites it. (Row by row,
-    interleaved, the two loops lose their SIMD vectorisation and cost 3.5 times the two
-    passes.) The band rows at the ends and the exception rows follow, z being complete then."""
-    n = u.size
-    lo, hi = op.stencil_rows[0], op.stencil_rows[1]
-    done = min(lo + 8, n)
-    _update_rows(sc, u, v, a, rhs, z, 0, done)
-    for start in range(lo, hi, FUSED_BLOCK):
-        end = min(start + FUSED_BLOCK, hi)
-        ahead = min(end + 8, n)
-        _update_rows(sc, u, v, a, rhs, z, done, ahead)
-        done = ahead
-        # a call, not inlined: its 24 stencil values would crowd the update's registers
-        _stencil_rows(op.stencil_values, z, rhs, start, end)
-    _update_rows(sc, u, v, a, rhs, z, done, n)
-    _band_rows(op.mass_rows, z, rhs, 0, lo)
-    _band_rows(op.mass_rows, z, rhs, hi, n)
-    _stencil_fixes(op.stencil_fix_rows, op.stencil_fix_values, op.sparse_offsets, z, rhs)
 
 
 @njit(cache=True, inline="always")
@@ -1797,8 +1731,6 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
 
     # z of the first step; later steps get it from the fused update loop
     _predictor_term(u, v, a, sc, z)
-    fused = op.fused_update[0] == 1
-    mass_done = False  # rhs holds M z (the first step of a call computes it)
 
     for k in range(k_begin + 1, k_end + 1):
         t = k * sc.dt
@@ -1808,7 +1740,7 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
 
         _linear_predictor(op, line, sc, z, rhs, point_wire, fcs, state.contact_element,
                           state.prev_shape, drop.mw_dof, drop.cw_dof, state.slack_force,
-                          prev_dofs, mass_done)
+                          prev_dofs)
         _pantograph_predictor(panto, sc, k, row_prev, up, vp, ap, fcs, point_dofs, weights,
                               work.rhs_p, work.up_free)
         if _contact_geometry(line, sc, x_ref, row_now, points.offset, point_wire, point_dofs,
@@ -1828,11 +1760,7 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
             fcs[c] = work.small_b[c] if touching[c] == 1 else 0.0
         _count_step(counters, points.pantograph, fcs, iterations, converged, n_panto)
         _catenary_update(drop, sc, n_act, u, v, a, rhs, z, fcs, state.slack_force, node_cols,
-                         node_win, shape, dofs, slot_of, comp_of, work.active, work.small_b,
-                         not fused)
-        if fused:  # the update and the next step's M z in one pass
-            _update_and_mass(op, sc, u, v, a, rhs, z)
-            mass_done = True
+                         node_win, shape, dofs, slot_of, comp_of, work.active, work.small_b)
         if not moving_load:  # no pantograph under a moving force
             _pantograph_update(sc, up, vp, ap, work.up_free, panto.s_inv, fcs, point_dofs,
                                weight)
