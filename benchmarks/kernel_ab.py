@@ -240,18 +240,22 @@ def traffic_variants(prepared: PreparedRun) -> dict[str, Variant]:
 
 def agreement(prepared: PreparedRun, variants: dict[str, Variant], steps: int) -> str:
     """Largest difference [N] of each variant's contact force from the first variant's over
-    ``steps`` steps, and whether it is bit-identical."""
+    ``steps`` steps, and whether it is bit-identical to the first and to the default."""
     forces = []
     for variant in variants.values():
         state, work, rec = _initial_state(prepared), _workspace(prepared), _recorder(prepared)
         variant.kernel(variant.operator, variant.line, prepared.points, variant.droppers,
                        prepared.pantograph, state, work, rec, 0, steps)
         forces.append(rec.contact_force.copy())
+    default = forces[list(variants).index("both (default)")] if "both (default)" in variants \
+        else forces[0]
     lines = [f"| {name} | {np.max(np.abs(f - forces[0])):.1e} | "
-             f"{'yes' if np.array_equal(f, forces[0]) else 'no'} |"
+             f"{'yes' if np.array_equal(f, forces[0]) else 'no'} | "
+             f"{'yes' if np.array_equal(f, default) else 'no'} |"
              for name, f in zip(variants, forces, strict=True)]
-    return "\n".join([f"| contact force over {steps} steps | max difference [N] | "
-                      "bit-identical |", "| --- | --- | --- |", *lines])
+    return "\n".join([f"| contact force over {steps} steps | max difference from the first [N] "
+                      "| bit-identical to the first | to the default |", "| --- | --- | --- | --- |",
+                      *lines])
 
 
 # not cached: Numba's cache of a caller is not invalidated when a kernel it calls changes

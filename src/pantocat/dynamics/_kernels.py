@@ -52,7 +52,11 @@ class LinearOperator(NamedTuple):
 
     The factor is kept as rows and columns scaled by the diagonal, so that each row of a
     triangular sweep costs one fused multiply-add on the critical dependency chain:
-    ``forward[i, k] = L[i, i-k] / L[i, i]`` and ``backward[i, k] = L[i+k, i] / L[i, i]``.
+    ``forward[i, k] = L[i, i-k] / L[i, i]`` and ``backward[i, k] = L[i+k, i] / L[i, i]``. The
+    partitioned factor the time loop sweeps is also kept as one array for both sweeps
+    (``chain_factor``, S_j = U D Uᵀ) with the same one multiply-add per row, and M x runs on
+    constant stencils where M repeats (``stencil_*``): the step streams 3.1 MB instead of 5.1
+    (issue 18; ``docs/performance.md``).
     """
 
     forward: NDArray[np.float64]  # (n, kd+1), column 0 unused
