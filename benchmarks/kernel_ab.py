@@ -13,15 +13,17 @@ step of each. The variants:
   zero-free rows, each alone and both (operators built by ``linear_operator(...,
   single_factor=, stencil_mass=)``), and both with the update fused with the next step's M z
   (``run_steps_fused``, built here from the kernel's source; measured, not adopted), with the
-  contact force of each against the first over the timed steps; ``--profile`` times the
+  contact force of each against the first over the timed steps; the same with the forward
+  sweep of the solve fused in too (``run_steps_fused_forward``, Newmark only); ``--block``
+  sets the fused variants' rows per block; ``--profile`` times the
   step's stages alone (mass product, solve, update) with the bytes each streams;
 - stages: ``run_steps`` written as inlined stage functions (issue 14) against the frozen copy of
   the single 371-line loop it replaced (``_run_steps_before.py``), on the EN 50318 case and on
   the two-pantograph case (two contact points); with ``--calls`` also the stages compiled as
   plain ``@njit`` functions called from the loop instead of inlined.
 
-Run: ``python benchmarks/kernel_ab.py [--calls] [--stages] [--traffic] [--profile] [--rounds N]
-[--steps N]``
+Run: ``python benchmarks/kernel_ab.py [--calls] [--stages] [--traffic] [--profile] [--block N]
+[--rounds N] [--steps N]``
 """
 
 from __future__ import annotations
@@ -226,8 +228,167 @@ def run_steps_fused() -> Callable[..., None]:
     return names["run_steps_fused"]  # type: ignore[no-any-return]
 
 
+# ---- the update, M z and the forward sweep in one pass (measured, not adopted) -------------
+
+@njit
+def _mass_range(op: kernels.LinearOperator, z: NDArray[np.float64], rhs: NDArray[np.float64],
+                r0: int, r1: int) -> None:
+    """rhs[r] = (M z)[r] for r0 <= r < r1: the stencils over the whole groups inside the stencil
+    run, the full band for the rest, the exception rows overwritten."""
+    lo, hi = op.stencil_rows[0], op.stencil_rows[1]
+    a = max(r0, lo)
+    b = min(r1, hi)
+    g0 = lo + ((a - lo + 3) // 4) * 4
+    g1 = lo + ((b - lo) // 4) * 4
+    if a < b and g0 < g1:
+        kernels._band_rows(op.mass_rows, z, rhs, r0, g0)
+        kernels._stencil_rows(op.stencil_values, z, rhs, g0, g1)
+        kernels._band_rows(op.mass_rows, z, rhs, g1, r1)
+    else:
+        kernels._band_rows(op.mass_rows, z, rhs, r0, r1)
+    fix = op.stencil_fix_rows
+    k0 = np.searchsorted(fix, r0)
+    k1 = np.searchsorted(fix, r1)
+    if k1 > k0:
+        kernels._stencil_fixes(fix[k0:k1], op.stencil_fix_values[k0:k1], op.sparse_offsets, z,
+                               rhs)
+
+
+@njit(fastmath={"contract"})
+def _forward_rows(f: NDArray[np.float64], starts: NDArray[np.int64], t0: int, t1: int,
+                  b: NDArray[np.float64]) -> None:
+    """Rows t0 <= t < t1 (t0 >= 5) of the four chains' forward sweep U y = b in lockstep, as in
+    :func:`kernels._four_chains_unit` (the last five results re-read from b at the start)."""
+    u1, u2, u3, u4, u5 = uint64(1), uint64(2), uint64(3), uint64(4), uint64(5)
+    s0, s1, s2, s3 = starts[0] + t0, starts[1] + t0, starts[2] + t0, starts[3] + t0
+    p1, p2, p3, p4, p5 = b[s0 - 1], b[s0 - 2], b[s0 - 3], b[s0 - 4], b[s0 - 5]
+    q1, q2, q3, q4, q5 = b[s1 - 1], b[s1 - 2], b[s1 - 3], b[s1 - 4], b[s1 - 5]
+    r1, r2, r3, r4, r5 = b[s2 - 1], b[s2 - 2], b[s2 - 3], b[s2 - 4], b[s2 - 5]
+    w1, w2, w3, w4, w5 = b[s3 - 1], b[s3 - 2], b[s3 - 3], b[s3 - 4], b[s3 - 5]
+    for t in range(t1 - t0):
+        i = uint64(s0 + t)
+        x = (b[i] - f[i - u5, 5] * p5 - f[i - u4, 4] * p4) - (
+            f[i - u3, 3] * p3 + f[i - u2, 2] * p2) - f[i - u1, 1] * p1
+        b[i] = x
+        p5, p4, p3, p2, p1 = p4, p3, p2, p1, x
+        i = uint64(s1 + t)
+        x = (b[i] - f[i - u5, 5] * q5 - f[i - u4, 4] * q4) - (
+            f[i - u3, 3] * q3 + f[i - u2, 2] * q2) - f[i - u1, 1] * q1
+        b[i] = x
+        q5, q4, q3, q2, q1 = q4, q3, q2, q1, x
+        i = uint64(s2 + t)
+        x = (b[i] - f[i - u5, 5] * r5 - f[i - u4, 4] * r4) - (
+            f[i - u3, 3] * r3 + f[i - u2, 2] * r2) - f[i - u1, 1] * r1
+        b[i] = x
+        r5, r4, r3, r2, r1 = r4, r3, r2, r1, x
+        i = uint64(s3 + t)
+        x = (b[i] - f[i - u5, 5] * w5 - f[i - u4, 4] * w4) - (
+            f[i - u3, 3] * w3 + f[i - u2, 2] * w2) - f[i - u1, 1] * w1
+        b[i] = x
+        w5, w4, w3, w2, w1 = w4, w3, w2, w1, x
+
+
+@njit
+def _forward_edge(f: NDArray[np.float64], r: int, t: int, b: NDArray[np.float64]) -> None:
+    """Row r, the t-th of its part, of the forward sweep (t < 5 or a longer part's extra row)."""
+    s = b[r]
+    for k in range(min(5, t), 0, -1):
+        s -= f[r - k, k] * b[r - k]
+    b[r] = s
+
+
+@njit
+def _update_mass_forward(op: kernels.LinearOperator, sc: kernels.Scheme, u: NDArray[np.float64],
+                         v: NDArray[np.float64], a: NDArray[np.float64],
+                         rhs: NDArray[np.float64], z: NDArray[np.float64]) -> None:
+    """The update, the next step's rhs = M z and the forward sweep of its solve in one pass, by
+    blocks of :data:`FUSED_BLOCK` rows of each of the four parts: a block is updated (eight rows
+    ahead), multiplied, then swept in lockstep while it is in L1. The separators and each part's
+    first eight rows are updated first (the stencils of a part's last rows reach them). Newmark
+    only (HHT's -alpha F[n] would have to enter rhs before the sweep)."""
+    n = u.size
+    f = op.chain_factor
+    starts, lengths = op.part_start, op.part_length
+    m = lengths.min()
+    done = np.empty(4, dtype=np.int64)
+    for p in range(4):
+        first = starts[p] - 5 if p > 0 else 0  # the separator (kd rows) before the part
+        done[p] = min(starts[p] + 8, starts[p] + lengths[p])
+        _update_rows(sc, u, v, a, rhs, z, first, done[p])
+    for t0 in range(0, m, FUSED_BLOCK):
+        t1 = min(t0 + FUSED_BLOCK, m)
+        for p in range(4):
+            end = starts[p] + lengths[p]
+            target = min(starts[p] + t1 + 8, end)
+            if target > done[p]:
+                _update_rows(sc, u, v, a, rhs, z, done[p], target)
+                done[p] = target
+            _mass_range(op, z, rhs, starts[p] + t0, starts[p] + t1)
+        if t0 == 0:
+            for p in range(4):
+                for t in range(1, 5):
+                    _forward_edge(f, starts[p] + t, t, rhs)
+            _forward_rows(f, starts, 5, t1, rhs)
+        else:
+            _forward_rows(f, starts, t0, t1, rhs)
+    for p in range(4):  # the longer parts' extra rows
+        end = starts[p] + lengths[p]
+        if end > done[p]:
+            _update_rows(sc, u, v, a, rhs, z, done[p], end)
+        _mass_range(op, z, rhs, starts[p] + m, end)
+        for t in range(m, lengths[p]):
+            _forward_edge(f, starts[p] + t, t, rhs)
+    for p in range(3):  # the separators' rows, z complete now
+        end = starts[p] + lengths[p]
+        _mass_range(op, z, rhs, end, end + 5)
+    if starts[3] + lengths[3] < n:
+        _update_rows(sc, u, v, a, rhs, z, starts[3] + lengths[3], n)
+        _mass_range(op, z, rhs, starts[3] + lengths[3], n)
+
+
+def run_steps_fused_forward() -> Callable[..., None]:
+    """``run_steps`` with the update, M z and the forward sweep in one pass
+    (:func:`_update_mass_forward`), built from the kernel's source like
+    :func:`run_steps_fused`: the predictor runs only the rest of the solve (backward sweep,
+    separators, spikes). Needs the stencil run, the one-array factor and Newmark (alpha = 0)."""
+    names: dict[str, Any] = dict(vars(kernels))
+    names.update(_update_rows=_update_rows, _update_mass_forward=_update_mass_forward)
+    chains = _source(kernels._four_chains_unit)
+    header = chains[:chains.index("    for j in range(4):\n        for t in range(1, 5):")]
+    forward = _edit(chains[:chains.index("    # backward: t counts rows")],
+                    "def _four_chains_unit(", "def _forward_unit(")
+    backward = _edit(header + chains[chains.index("    # backward: t counts rows"):],
+                     "def _four_chains_unit(", "def _backward_unit(")
+    solve = _edit(_source(kernels._partitioned_solve),
+                  "_four_chains_unit(op.chain_factor, starts, lengths, b)",
+                  "_backward_unit(op.chain_factor, starts, lengths, b)")
+    solve = _edit(solve, "def _partitioned_solve(", "def _solve_after_forward(")
+    predictor = _edit(_source(kernels._linear_predictor), "    mass_product(op, z, rhs)\n", "")
+    predictor = _edit(predictor, "cholesky_solve_inplace(op, rhs)", "_solve_after_forward(op, rhs)")
+    predictor = _edit(predictor, "def _linear_predictor(", "def _linear_predictor_fused(")
+    update = _source(kernels._catenary_update)
+    update = update[:update.index("    a0, a2, a3, dt, gamma = sc.a0")]
+    update = _edit(update, "def _catenary_update(", "def _catenary_columns(")
+    loop = _source(kernels.run_steps)
+    loop = _edit(loop, "    _predictor_term(u, v, a, sc, z)\n",
+                 "    _predictor_term(u, v, a, sc, z)\n    mass_product(op, z, rhs)\n"
+                 "    _forward_unit(op.chain_factor, op.part_start, op.part_length, rhs)\n")
+    loop = _edit(loop, "_linear_predictor(", "_linear_predictor_fused(")
+    loop = _edit(loop, "_catenary_update(", "_catenary_columns(")
+    loop = _edit(loop, "work.active, work.small_b)\n", "work.active, work.small_b)\n"
+                 "        _update_mass_forward(op, sc, u, v, a, rhs, z)\n")
+    loop = _edit(loop, "def run_steps(", "def run_steps_fused_forward(")
+    for text, inline in ((forward, False), (backward, False), (solve, False), (predictor, True),
+                         (update, True), (loop, False)):
+        exec(compile(text, "<kernel_ab fused>", "exec"), names)
+        name = text[text.index("def ") + 4:text.index("(")]
+        names[name] = njit(inline="always")(names[name]) if inline else njit(
+            fastmath={"contract"})(names[name]) if "unit" in name else njit(names[name])
+    return names["run_steps_fused_forward"]  # type: ignore[no-any-return]
+
+
 def traffic_variants(prepared: PreparedRun) -> dict[str, Variant]:
-    return {
+    variants = {
         "before: two factor copies, zero-free rows": operator_variant(
             prepared, storage_operator(prepared, False, False)),
         "one factor array": operator_variant(prepared, storage_operator(prepared, True, False)),
@@ -236,6 +397,12 @@ def traffic_variants(prepared: PreparedRun) -> dict[str, Variant]:
         "both, update fused with M z": Variant(run_steps_fused(), prepared.operator,
                                                prepared.line, prepared.droppers),
     }
+    op = prepared.operator
+    if (op.coef[kernels.ALPHA] == 0.0 and op.chain_factor.shape[0] > 0
+            and op.stencil_rows[1] > op.stencil_rows[0]):
+        variants["both, update, M z and forward sweep fused"] = Variant(
+            run_steps_fused_forward(), op, prepared.line, prepared.droppers)
+    return variants
 
 
 def agreement(prepared: PreparedRun, variants: dict[str, Variant], steps: int) -> str:
@@ -377,7 +544,10 @@ if __name__ == "__main__":
                         help="only the memory-traffic variants (issue 18; with --profile: both)")
     parser.add_argument("--profile", action="store_true",
                         help="only the stages timed alone, with their bytes")
+    parser.add_argument("--block", type=int, default=FUSED_BLOCK,
+                        help="rows per block of the fused variants")
     parser.add_argument("--rounds", type=int, default=ROUNDS)
     parser.add_argument("--steps", type=int, default=STEPS, help="steps per timed run")
     args = parser.parse_args()
+    FUSED_BLOCK = args.block  # read when the fused kernels compile, on their first call
     main(args.calls, args.stages, args.rounds, args.steps, args.traffic, args.profile)
