@@ -51,7 +51,10 @@ whole overlap with one span each side, every virtual sensor, and (with a design 
 even first support, so that the zigzag keeps its phase; the pass stops
 ``settle = 5 / f_cut`` seconds of travel after the trailing pantograph leaves the section (the
 zero-phase filter's edge). Cuts are at supports only (whole spans); the cut ends are anchored
-like the line's own ends. Multiple reflections (front, then rear) travel further and are
+like the line's own ends. With stitch wires, which the line's own end supports do not carry, a
+span without droppers one stitch-wire length long is added beyond each cut end, so that the
+cut-end support keeps its stitch wire (its outer end clamped to the messenger in the middle of
+that span) and every kept dropper hangs as in the full line. Multiple reflections (front, then rear) travel further and are
 ignored. EN 50318 at 300 km/h (c = 123.9 m/s, the messenger's group speed at 20 Hz): X_f > 911
 m and X_r < 109 m, so 15 of 20 spans (60-960 m) are kept and the pass stops at 801 m instead of
 900 m.
@@ -59,7 +62,9 @@ m and X_r < 109 m, so 15 of 20 spans (60-960 m) are kept and the pass stops at 8
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -113,6 +118,13 @@ class DomainReport:
         time steps).
     reason
         One line saying what was kept and why.
+    stub_before_m, stub_after_m
+        Length [m] of a span without droppers added before / after the kept spans at a cut
+        end (0 at the line's own ends, and without stitch wires): with stitch wires it
+        carries the half of the cut-end support's stitch wire that lies outside the kept
+        spans, so that every kept support has its stitch wire as in the full line. Included
+        in ``offset_m`` (which is then ``stub_before_m`` before the first kept support) and
+        ``length_m``.
     """
 
     first_span: int
@@ -131,6 +143,8 @@ class DomainReport:
     memory_s: float
     cost_fraction: float
     reason: str
+    stub_before_m: float = 0.0
+    stub_after_m: float = 0.0
 
     @property
     def trimmed(self) -> bool:
@@ -141,6 +155,22 @@ class DomainReport:
     def spans_kept(self) -> int:
         """Number of kept spans."""
         return self.last_span - self.first_span
+
+    @property
+    def first_support_m(self) -> float:
+        """Position [m] of the first kept support (original coordinates)."""
+        return self.offset_m + self.stub_before_m
+
+    @property
+    def line_spans(self) -> str:
+        """The kept spans as one phrase, e.g. ``"spans 1..15 of 20"`` (0-based, inclusive)."""
+        return f"spans {self.first_span}..{self.last_span - 1} of {self.spans_total}"
+
+    def summary(self) -> str:
+        """One line for a terminal: what was kept, the pass end and the estimated cost."""
+        return (f"trimmed domain: {self.line_spans} kept, pass ends at "
+                f"{self.end_position_m:.1f} m, estimated cost {self.cost_fraction:.2f} of the "
+                "full line")
 
     @property
     def cost_saved(self) -> float:
@@ -155,6 +185,7 @@ class DomainReport:
             "domain_offset_m": self.offset_m, "domain_end_position_m": self.end_position_m,
             "domain_rear_limit_m": self.rear_limit_m, "domain_front_limit_m": self.front_limit_m,
             "domain_cost_fraction": self.cost_fraction, "domain_reason": self.reason,
+            "domain_stub_before_m": self.stub_before_m, "domain_stub_after_m": self.stub_after_m,
         }
 
 
@@ -338,14 +369,10 @@ def trimmed_domain(case: Case, tolerance: float = DEFAULT_TOLERANCE,
         if lo < first or lo + 1 > last:
             reasons.append(f"sensor {sensor.name} kept")
         first, last = min(first, lo), max(last, lo + 1)
-    geometry = cat.measured_geometry
-    if cat.stagger > 0.0 and first % 2 and (geometry is None or geometry.stagger is None):
-        # the design zigzag starts with +stagger at the line's first support: cut at an even
-        # support so that the trimmed line's zigzag is the same, not mirrored
-        first -= 1
-        reasons.append("one more span behind to keep the zigzag's phase")
-    offset = float(supports[first])
-    length = float(supports[last] - supports[first])
+    first, last, stub_before, stub_after, more = _finish_spans(case, first, last)
+    reasons.extend(more)
+    offset = float(supports[first]) - stub_before
+    length = float(supports[last] - supports[first]) + stub_before + stub_after
     cost = (length / cat.length) * ((x_e - x_s) / (run.end_position - x_s))
     reasons.append(f"{last - first} of {n_spans} spans kept, pass ends at {x_e:.1f} m "
                    f"(was {run.end_position:g} m)")
@@ -356,7 +383,134 @@ def trimmed_domain(case: Case, tolerance: float = DEFAULT_TOLERANCE,
         spans_after=max(ahead, 0), offset_m=offset, length_m=length, end_position_m=float(x_e),
         rear_limit_m=float(rear_kin), front_limit_m=float(front_kin), wave_speed_m_s=float(c),
         speed_m_s=float(v), decay_rate_1_s=float(sigma), memory_s=float(tau_mem),
-        cost_fraction=float(cost), reason="; ".join(reasons))
+        cost_fraction=float(cost), reason="; ".join(reasons), stub_before_m=stub_before,
+        stub_after_m=stub_after)
+
+
+def _finish_spans(case: Case, first: int, last: int
+                  ) -> tuple[int, int, float, float, list[str]]:
+    """The zigzag's phase and the stitch-wire stubs of kept spans ``first .. last - 1``."""
+    cat = case.catenary
+    n_spans = len(cat.support_positions) - 1
+    stitch = cat.stitch_wire
+    reasons: list[str] = []
+
+    def stub(cut: bool) -> float:
+        return float(stitch.length) if stitch is not None and cut else 0.0
+
+    geometry = cat.measured_geometry
+    # the design zigzag starts with +stagger at the line's first support: keep the trimmed
+    # line's first kept support on the same side (a stub span before it is support 0 then)
+    phase = first - (1 if stub(first > 0) else 0)
+    if cat.stagger > 0.0 and phase % 2 and (geometry is None or geometry.stagger is None):
+        first -= 1
+        reasons.append("one more span behind to keep the zigzag's phase")
+    before, after = stub(first > 0), stub(last < n_spans)
+    if before or after:
+        reasons.append(f"a {stub(True):g} m span without droppers at each cut end carries the "
+                       "cut-end support's stitch wire")
+    return first, last, before, after, reasons
+
+
+def covering_domain(cases: Sequence[Case], tolerance: float = DEFAULT_TOLERANCE,
+                    margin_spans: int = MARGIN_SPANS) -> DomainReport:
+    """One kept range for runs of one line that share its matrices (a batch, a design point).
+
+    The union of the runs' kept spans (:func:`trimmed_domain` of each distinct run) and the
+    latest pass end, so that every run fits on the same trimmed line and one factorization
+    serves them all; :func:`domain_on` then gives each run its own pass end on that range.
+
+    Parameters
+    ----------
+    cases
+        The runs' cases, all on the same catenary (at least one).
+    tolerance, margin_spans
+        As for :func:`trimmed_domain`.
+
+    Returns
+    -------
+    DomainReport
+        The union's spans, the latest pass end, the widest limits; the cost is the first
+        case's on the union's spans.
+
+    Raises
+    ------
+    ValueError
+        When ``cases`` is empty or the catenaries differ.
+    """
+    if not cases:
+        raise ValueError("covering_domain needs at least one case")
+    line = cases[0].catenary
+    reports: dict[tuple[Any, ...], DomainReport] = {}
+    for case in cases:
+        if case.catenary.model_dump(exclude={"measured_geometry"}) != line.model_dump(
+                exclude={"measured_geometry"}):
+            raise ValueError("covering_domain: every case must have the same catenary")
+        run, stats = case.run, case.statistics
+        key = (run.speed_kmh, run.start_position, run.end_position, tuple(stats.section),
+               stats.filter_cutoff, tuple(case.train.pantograph_distances),
+               tuple((s.name, s.position) for s in case.sensors))
+        if key not in reports:
+            reports[key] = trimmed_domain(case, tolerance, margin_spans)
+    all_reports = list(reports.values())
+    first = min(r.first_span for r in all_reports)
+    last = max(r.last_span for r in all_reports)
+    end = max(r.end_position_m for r in all_reports)
+    union = domain_on(cases[0], dataclasses.replace(all_reports[0], first_span=first,
+                                                    last_span=last), tolerance, margin_spans)
+    return dataclasses.replace(
+        union, end_position_m=end,
+        rear_limit_m=min(r.rear_limit_m for r in all_reports),
+        front_limit_m=max(r.front_limit_m for r in all_reports),
+        reason=f"{union.reason}; shared by {len(cases)} runs ({len(all_reports)} distinct)")
+
+
+def domain_on(case: Case, cover: DomainReport, tolerance: float = DEFAULT_TOLERANCE,
+              margin_spans: int = MARGIN_SPANS) -> DomainReport:
+    """The report of ``case`` on the kept spans of ``cover`` (:func:`covering_domain`): the
+    case's own pass end, limits and cost, the cover's spans (and stitch-wire stubs).
+
+    Parameters
+    ----------
+    case
+        One of the runs ``cover`` was made for.
+    cover
+        The shared kept range.
+    tolerance, margin_spans
+        As for :func:`trimmed_domain`.
+
+    Returns
+    -------
+    DomainReport
+        The case's report on ``cover``'s spans.
+
+    Raises
+    ------
+    ValueError
+        When ``cover`` does not hold the spans the case needs.
+    """
+    own = trimmed_domain(case, tolerance, margin_spans)
+    if own.first_span < cover.first_span or own.last_span > cover.last_span:
+        raise ValueError(f"the shared kept spans {cover.first_span}..{cover.last_span - 1} do "
+                         f"not hold this run's {own.first_span}..{own.last_span - 1}")
+    supports = np.asarray(case.catenary.support_positions)
+    first, last, before, after, _ = _finish_spans(case, cover.first_span, cover.last_span)
+    offset = float(supports[first]) - before
+    length = float(supports[last] - supports[first]) + before + after
+    run = case.run
+    cost = (length / case.catenary.length) * ((own.end_position_m - run.start_position)
+                                              / (run.end_position - run.start_position))
+    d_max = float(case.train.pantograph_distances[-1])
+    behind = int(np.searchsorted(supports, run.start_position - d_max + 1e-9,
+                                 side="right")) - 1 - first
+    ahead = last - int(np.searchsorted(supports, own.end_position_m - 1e-9, side="left"))
+    reason = own.reason.split("; ")[0] + (
+        f"; {last - first} of {own.spans_total} spans kept (shared), pass ends at "
+        f"{own.end_position_m:.1f} m (was {run.end_position:g} m)")
+    return dataclasses.replace(own, first_span=first, last_span=last, offset_m=offset,
+                               length_m=length, spans_before=max(behind, 0),
+                               spans_after=max(ahead, 0), cost_fraction=float(cost),
+                               stub_before_m=before, stub_after_m=after, reason=reason)
 
 
 def _spans_table(cat: Catenary, first: int, last: int) -> list[dict[str, Any]]:
@@ -398,8 +552,12 @@ def trim_case(case: Case, report: DomainReport) -> Case:
     x0 = report.offset_m
     x1 = x0 + report.length_m
     cat = case.catenary
+    spans = _spans_table(cat, report.first_span, report.last_span)
+    stubs = [{"length": length, "dropper_positions": [], "repeat": 1}
+             for length in (report.stub_before_m, report.stub_after_m)]
+    spans = stubs[:1] * (report.stub_before_m > 0) + spans + stubs[1:] * (report.stub_after_m > 0)
     changes: dict[str, Any] = {
-        "catenary.spans": _spans_table(cat, report.first_span, report.last_span),
+        "catenary.spans": spans,
         "run.start_position": case.run.start_position - x0,
         "run.end_position": report.end_position_m - x0,
         "run.domain": None,
@@ -408,7 +566,9 @@ def trim_case(case: Case, report: DomainReport) -> Case:
                     for s in case.sensors],
     }
     if cat.overlap is not None:
-        changes["catenary.overlap.first_support"] = cat.overlap.first_support - report.first_span
+        changes["catenary.overlap.first_support"] = (cat.overlap.first_support
+                                                     - report.first_span
+                                                     + (report.stub_before_m > 0))
     geometry = cat.measured_geometry
     if geometry is not None:
         pos = np.asarray(geometry.position)
@@ -448,6 +608,7 @@ def shift_result(ds: xr.Dataset, report: DomainReport) -> xr.Dataset:
             attrs = out[name].attrs
             out = out.assign_coords({name: (out[name].dims, out[name].values + x0, attrs)})
     if "dropper_span" in out.variables:
-        out["dropper_span"] = out["dropper_span"] + report.first_span
+        out["dropper_span"] = (out["dropper_span"] + report.first_span
+                               - (report.stub_before_m > 0))
     out.attrs.update(report.attrs())
     return out

@@ -825,11 +825,12 @@ def simulate(case: Case, progress: Callable[[int, int], None] | None = None,
 
     Notes
     -----
-    With ``run.domain = "trimmed"`` only the spans of
+    By default (``run.domain`` unset or ``"trimmed"``) only the spans of
     :func:`pantocat.dynamics.domain.trimmed_domain` are simulated and the pass stops just after
     the section; the result keeps the original positions, ``case_toml`` the original case,
     ``domain_case_toml`` the trimmed one and the ``domain_*`` attributes say what was cut
-    (``domain = "full"`` with the reason where nothing could be cut).
+    (``domain = "full"`` with ``domain_reason`` where nothing could be cut). ``run.domain =
+    "full"`` and a ``moving_force`` run simulate the whole line.
 
     Examples
     --------
@@ -844,21 +845,44 @@ def simulate(case: Case, progress: Callable[[int, int], None] | None = None,
     >>> stats.mean_N > 0                                          # doctest: +SKIP
     True
     """
-    domain_attrs: dict[str, object] = {}
-    if case.run.domain == "trimmed":
-        report = trimmed_domain(case)
-        try:
-            trimmed = trim_case(case, report) if report.trimmed else None
-        except CaseErrors as exc:  # the full model stays the reference: run it, say why
-            trimmed, domain_attrs = None, {"domain": "full", "domain_reason": (
-                f"trimmed case invalid ({exc}); the full line was simulated")}
-        else:
-            domain_attrs = {**report.attrs(), "domain": "full"} if trimmed is None else {}
-        if trimmed is not None:
-            ds = shift_result(simulate(trimmed, progress, moving_force), report)
-            ds.attrs["domain_case_toml"] = ds.attrs["case_toml"]
-            ds.attrs["case_toml"] = dump_case(case)
-            return ds
+    domain = case.run.domain or "trimmed"
+    if moving_force is not None:
+        return _simulate_full(case, progress, moving_force, {
+            "domain": "full", "domain_reason": "a moving force runs on the full line"})
+    if domain == "trimmed":
+        return _simulate_trimmed(case, progress)
+    return _simulate_full(case, progress, None, {"domain": "full",
+                                                 "domain_reason": "run.domain = 'full'"})
+
+
+def _simulate_full(case: Case, progress: Callable[[int, int], None] | None,
+                   moving_force: float | None, domain_attrs: dict[str, object]) -> xr.Dataset:
+    """The whole line of ``case``, with ``domain_attrs`` saying why."""
+    prepared = prepare(case, moving_force=moving_force)
+    rec, wall = integrate(prepared, progress)
+    ds = to_dataset(prepared, rec, wall)
+    ds.attrs.update(domain_attrs)
+    return ds
+
+
+def _simulate_trimmed(case: Case, progress: Callable[[int, int], None] | None) -> xr.Dataset:
+    """The spans of :func:`trimmed_domain` only; the full line where nothing can be cut."""
+    report = trimmed_domain(case)
+    if not report.trimmed:
+        return _simulate_full(case, progress, None, {
+            **report.attrs(), "domain": "full",
+            "domain_reason": f"nothing to cut ({report.reason})"})
+    try:
+        trimmed = trim_case(case, report)
+    except CaseErrors as exc:  # the full model stays the reference: run it, say why
+        return _simulate_full(case, progress, None, {"domain": "full", "domain_reason": (
+            f"trimmed case invalid ({exc}); the full line was simulated")})
+    prepared = prepare(trimmed)
+    rec, wall = integrate(prepared, progress)
+    ds = shift_result(to_dataset(prepared, rec, wall), report)
+    ds.attrs["domain_case_toml"] = ds.attrs["case_toml"]
+    ds.attrs["case_toml"] = dump_case(case)
+    return ds
     prepared = prepare(case, moving_force=moving_force)
     rec, wall = integrate(prepared, progress)
     ds = to_dataset(prepared, rec, wall)

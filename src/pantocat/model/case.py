@@ -59,10 +59,10 @@ class RunSettings(FrozenModel):
         ge=-1 / 3, le=0,
     )
     domain: Literal["full", "trimmed"] | None = quantity(
-        None, unit="-", description="Simulated line: 'full' (the default when unset) the whole "
-        "catenary; 'trimmed' only the whole spans the statistics can feel and the pass stopped "
-        "just after the section (pantocat.dynamics.domain, docs/numerics.md); results keep the "
-        "original positions and report the trim in their domain_* attributes.")
+        None, unit="-", description="Simulated line: 'trimmed' (the default when unset) only "
+        "the whole spans the statistics can feel, the pass stopped just after the section "
+        "(pantocat.dynamics.domain, docs/numerics.md); 'full' the whole catenary. Results keep "
+        "the original positions and say what was trimmed in their domain_* attributes.")
     output_interval: float | None = quantity(
         None, unit="s", description="Sampling interval of the recorded signals (default: the "
         "time step; must be a whole multiple of it). Signals are sampled, not averaged: the "
