@@ -54,10 +54,10 @@ zero-phase filter's edge). Cuts are at supports only (whole spans); the cut ends
 like the line's own ends. With stitch wires, which the line's own end supports do not carry, a
 span without droppers one stitch-wire length long is added beyond each cut end, so that the
 cut-end support keeps its stitch wire (its outer end clamped to the messenger in the middle of
-that span) and every kept dropper hangs as in the full line. Multiple reflections (front, then rear) travel further and are
-ignored. EN 50318 at 300 km/h (c = 123.9 m/s, the messenger's group speed at 20 Hz): X_f > 911
-m and X_r < 109 m, so 15 of 20 spans (60-960 m) are kept and the pass stops at 801 m instead of
-900 m.
+that span) and every kept dropper hangs as in the full line. Multiple reflections (front, then
+rear) travel further and are ignored. EN 50318 at 300 km/h (c = 123.9 m/s, the messenger's
+group speed at 20 Hz): X_f > 911 m and X_r < 109 m, so 15 of 20 spans (60-960 m) are kept and
+the pass stops at 801 m instead of 900 m.
 """
 
 from __future__ import annotations

@@ -883,8 +883,3 @@ def _simulate_trimmed(case: Case, progress: Callable[[int, int], None] | None) -
     ds.attrs["domain_case_toml"] = ds.attrs["case_toml"]
     ds.attrs["case_toml"] = dump_case(case)
     return ds
-    prepared = prepare(case, moving_force=moving_force)
-    rec, wall = integrate(prepared, progress)
-    ds = to_dataset(prepared, rec, wall)
-    ds.attrs.update(domain_attrs)
-    return ds
