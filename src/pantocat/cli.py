@@ -812,8 +812,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=2))
     else:
         _print_statistics(summary)
+        _print_domain(summary)
         print(f"results written to {args.output}")
     return 0
+
+
+def _print_domain(summary: dict[str, Any]) -> None:
+    """The one line saying what the run simulated of its line (issue 18 item 1)."""
+    from pantocat.io.results import domain_line
+
+    if summary.get("domain") is not None:
+        print(f"  {domain_line(summary['domain'])}")
 
 
 _ROWS = [

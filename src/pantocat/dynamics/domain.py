@@ -162,17 +162,6 @@ class DomainReport:
         return self.offset_m + self.stub_before_m
 
     @property
-    def line_spans(self) -> str:
-        """The kept spans as one phrase, e.g. ``"spans 1..15 of 20"`` (0-based, inclusive)."""
-        return f"spans {self.first_span}..{self.last_span - 1} of {self.spans_total}"
-
-    def summary(self) -> str:
-        """One line for a terminal: what was kept, the pass end and the estimated cost."""
-        return (f"trimmed domain: {self.line_spans} kept, pass ends at "
-                f"{self.end_position_m:.1f} m, estimated cost {self.cost_fraction:.2f} of the "
-                "full line")
-
-    @property
     def cost_saved(self) -> float:
         """Estimated fraction of the full run's cost saved, 1 - :attr:`cost_fraction`."""
         return 1.0 - self.cost_fraction

@@ -162,7 +162,60 @@ def statistics_summary(result: xr.Dataset, stats: ContactForceStatistics,
                             for p, distance in enumerate(case.train.pantograph_distances)]}
            if len(case.train.pantograph_distances) > 1 else {}),
         **({"sensors": sensor_summary(result)} if case.sensors else {}),
+        **({"domain": domain} if (domain := domain_summary(result)) is not None else {}),
     }
+
+
+def domain_summary(result: xr.Dataset) -> dict[str, Any] | None:
+    """What a run simulated of its line (:mod:`pantocat.dynamics.domain`): the ``domain_*``
+    attributes without their prefix, ``model`` (``"trimmed"`` or ``"full"``) for ``domain``;
+    None for a result without them (made before the trimmed domain existed).
+
+    Parameters
+    ----------
+    result
+        A run's result (:func:`pantocat.simulate`).
+
+    Returns
+    -------
+    dict or None
+        JSON-ready: ``model``, ``reason`` and, where the rule was applied, ``first_span``,
+        ``last_span`` (kept spans first .. last - 1), ``spans_total``, ``offset_m``,
+        ``end_position_m``, ``rear_limit_m``, ``front_limit_m``, ``cost_fraction``,
+        ``stub_before_m``, ``stub_after_m``.
+    """
+    attrs = result.attrs
+    if "domain" not in attrs:
+        return None
+    out: dict[str, Any] = {"model": str(attrs["domain"])}
+    for key, value in attrs.items():
+        if key.startswith("domain_") and key != "domain_case_toml":
+            item = value.item() if isinstance(value, np.generic) else value
+            if isinstance(item, float) and not math.isfinite(item):
+                item = None
+            out[key.removeprefix("domain_")] = item
+    return out
+
+
+def domain_line(block: Mapping[str, Any]) -> str:
+    """One line saying what a run simulated of its line, for a terminal or a report: the kept
+    spans, the pass end and the estimated cost, or ``full line: <reason>``.
+
+    Parameters
+    ----------
+    block
+        The ``domain`` block of statistics.json (:func:`domain_summary`).
+
+    Returns
+    -------
+    str
+        The line.
+    """
+    if block.get("model") == "trimmed":
+        return (f"trimmed domain: spans {block['first_span']}..{int(block['last_span']) - 1} "
+                f"of {block['spans_total']} kept, pass ends at {block['end_position_m']:.1f} m, "
+                f"estimated cost {block['cost_fraction']:.2f} of the full line")
+    return f"full line: {block.get('reason') or 'run.domain = full'}"
 
 
 def _pantograph_entry(result: xr.Dataset, case: Case, pantograph: int,

@@ -35,9 +35,11 @@ from pantocat.io.case_file import case_from_dict, dump_case
 from pantocat.io.results import (
     DROPPER_SCHEDULE_FILE,
     STATISTICS_FILE,
+    domain_line,
     dropper_schedule,
     read_dataset,
 )
+from pantocat.model.case import Case, replace
 from pantocat.plotting.figures import plot_speed_sweep
 from pantocat.report.figures import (
     MAX_POINTS,
@@ -181,6 +183,8 @@ def _run_settings(result: Any, case: Any, stats: dict[str, Any]) -> str:
                        f"{st.filter_cutoff:g} Hz, "
                        f"{'zero phase' if st.filter_zero_phase else 'causal'} (EN 50317)"),
             ("degrees of freedom", f"{result.attrs.get('n_dofs', '?')}"),
+            *((("simulated line", domain_line(stats["domain"])),) if stats.get("domain")
+              else ()),
             ("wall time", f"{stats.get('wall_s', 0):.2f} s for {stats.get('simulated_s', 0):g} "
                           "s simulated"))
     return ('<table id="run-settings">' + "".join(
@@ -209,6 +213,12 @@ def _dropper_html(result: Any) -> str:
             f'<table id="dropper-schedule">{head}{rows}</table></details>')
 
 
+def _without_domain(case: Case) -> Case:
+    """``case`` with ``run.domain`` unset (how much of the line is simulated is not part of
+    the model the EN 50318 ranges judge)."""
+    return replace(case, {"run.domain": None})
+
+
 def run_page(directory: Path, standalone: bool = False) -> str:
     """The HTML page of a result directory (``standalone``: plotly's JavaScript embedded)."""
     result = read_dataset(directory)
@@ -221,9 +231,9 @@ def run_page(directory: Path, standalone: bool = False) -> str:
     entries = _catalog_entries_of(case)
     speed = round(case.run.speed_kmh)
     # the ranges judge the reference model itself (the catalog case at 250 or 300 km/h), not a
-    # case that merely starts from it
+    # case that merely starts from it; the simulated domain (run.domain) is not the model
     reference = (speed in en50318.SPEEDS_KMH and abs(case.run.speed_kmh - speed) < 1e-9
-                 and case == reference_case(speed))
+                 and _without_domain(case) == _without_domain(reference_case(speed)))
     ranges = en50318.acceptance_ranges()[speed] if reference else {}
     rows = []
     for key, label, unit in _RUN_ROWS:
