@@ -43,7 +43,7 @@ import math
 import shutil
 import time
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -54,7 +54,14 @@ import numpy as np
 from pantocat import __version__
 from pantocat.campaign.executors import check_executor, execute
 from pantocat.campaign.samples import PlannedSample, Sample, check_samples
-from pantocat.campaign.sampling import PROCESS_CACHE
+from pantocat.campaign.sampling import PROCESS_CACHE, error_text, trim_offset
+from pantocat.dynamics.domain import (
+    DomainReport,
+    covering_domain,
+    domain_on,
+    shift_result,
+    trim_case,
+)
 from pantocat.dynamics.simulate import integrate, prepare, to_dataset
 from pantocat.errors import PantocatError
 from pantocat.io.atomic import atomic_directory, check_output, write_text_atomic
@@ -144,11 +151,15 @@ class BatchSummary:
 
 
 def run_sample(shared: SharedSystem, case: Case, sample: Sample, directory: Path | None = None,
-               *, signals: bool = True) -> SampleOutcome:
+               *, signals: bool = True, domain: DomainReport | None = None) -> SampleOutcome:
     """Run one sample on a shared system; never raises for a failing sample.
 
-    ``case`` is the sample's case (the base case with the sample's overrides) and must match
-    ``shared`` (:func:`pantocat.system.shared.shared_key`). When ``directory`` is given, it
+    ``case`` is the sample's case (the base case with the sample's overrides). Without
+    ``domain`` it runs on the full line and must match ``shared``
+    (:func:`pantocat.system.shared.shared_key`); with ``domain`` (the sample's report on the
+    batch's kept range, :func:`pantocat.dynamics.domain.domain_on`) it runs on the kept
+    spans, ``shared`` must match the trimmed case, and the result is put back into the line's
+    coordinates (:func:`pantocat.dynamics.domain.shift_result`). When ``directory`` is given, it
     receives ``statistics.json`` (and ``result.nc`` when ``signals``) atomically
     (:func:`pantocat.io.results.write_run`). Any exception (a static equilibrium that fails, a
     diverging solution, a file that cannot be written) gives a ``failed`` outcome with its
@@ -156,9 +167,21 @@ def run_sample(shared: SharedSystem, case: Case, sample: Sample, directory: Path
     """
     start = time.perf_counter()
     try:
-        prepared = prepare(case, shared=shared, contact_wire_offset=sample.contact_wire_offset)
-        recorder, wall = integrate(prepared)
-        result = to_dataset(prepared, recorder, wall)
+        if domain is not None:
+            prepared = prepare(trim_case(case, domain), shared=shared,
+                               contact_wire_offset=trim_offset(sample.contact_wire_offset,
+                                                               domain))
+            recorder, wall = integrate(prepared)
+            result = shift_result(to_dataset(prepared, recorder, wall), domain)
+            result.attrs["domain_case_toml"] = result.attrs["case_toml"]
+            result.attrs["case_toml"] = dump_case(case)
+        else:
+            prepared = prepare(case, shared=shared,
+                               contact_wire_offset=sample.contact_wire_offset)
+            recorder, wall = integrate(prepared)
+            result = to_dataset(prepared, recorder, wall)
+            result.attrs.update({"domain": "full", "domain_reason": (
+                "run.domain = 'full' or the batch's runs cut nothing")})
         result.attrs["sample_name"] = sample.name
         if sample.seed is not None:
             result.attrs["sample_seed"] = int(sample.seed)
@@ -193,12 +216,30 @@ class BatchTask:
     sample: Sample
     directory: Path | None
     signals: bool
+    domain: DomainReport | None = None
+    """The sample's report on the batch's kept range (None: the full line)."""
 
 
 def run_batch_task(task: BatchTask) -> SampleOutcome:
     """Run one sample on this process's shared system of its case (worker entry point)."""
-    return run_sample(PROCESS_CACHE.get(task.case), task.case, task.sample, task.directory,
-                      signals=task.signals)
+    try:
+        run_case = task.case if task.domain is None else trim_case(task.case, task.domain)
+        shared = PROCESS_CACHE.get(run_case)
+    except Exception as exc:  # the sample fails, the batch goes on
+        return _failed(task.sample.name, error_text(exc))
+    return run_sample(shared, task.case, task.sample, task.directory, signals=task.signals,
+                      domain=task.domain)
+
+
+def batch_domain(case: Case, planned: Sequence[PlannedSample]) -> DomainReport | None:
+    """The kept range shared by a batch's samples (:func:`pantocat.dynamics.domain.
+    covering_domain` of the base case and every sample not set to ``run.domain = "full"``):
+    one trimmed line, so one factorization serves them all. None when the base case sets
+    ``run.domain = "full"`` or nothing can be cut."""
+    if case.run.domain == "full":
+        return None
+    cover = covering_domain([case, *(p.case for p in planned if p.case.run.domain != "full")])
+    return cover if cover.trimmed else None
 
 
 # ---- the batch ----------------------------------------------------------------------------------
@@ -250,10 +291,12 @@ def run_batch(case: Case, samples: Iterable[Sample], output: Path | str, *,
     n_workers = min(n_workers, len(planned))
     # the base case's own problems (form finding) come out here, before anything is written;
     # the system is kept for the samples run here, and dropped when workers build their own
+    cover = batch_domain(case, planned)
+    base = case if cover is None else trim_case(case, domain_on(case, cover))
     if n_workers == 1:
-        PROCESS_CACHE.get(case)
+        PROCESS_CACHE.get(base)
     else:
-        prepare_shared(case)
+        prepare_shared(base)
     record = _BatchRecord(output, case, planned, n_workers, signals)
     with atomic_directory(output, overwrite=overwrite) as staging:
         (staging / SAMPLES_DIR).mkdir()
@@ -275,7 +318,9 @@ def run_batch(case: Case, samples: Iterable[Sample], output: Path | str, *,
         finished(task, _failed(task.sample.name, reason))
 
     tasks = [BatchTask(item.index, item.case, item.sample,
-                       record.sample_directory(item.sample.name), signals) for item in planned]
+                       record.sample_directory(item.sample.name), signals,
+                       None if cover is None or item.case.run.domain == "full"
+                       else domain_on(item.case, cover)) for item in planned]
     try:
         if progress is not None:
             progress(0, total)

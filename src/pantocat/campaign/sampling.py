@@ -12,6 +12,7 @@ campaign factorizes once per design point and worker, not once per sample.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import time
 import traceback
@@ -22,11 +23,20 @@ import numpy as np
 import xarray as xr
 from numpy.typing import NDArray
 
-from pantocat.campaign.irregularities import SampleContext, SampleInputs
+from pantocat.campaign.irregularities import SampleContext, SampleInputs, SampleList
+from pantocat.campaign.samples import sample_entries
 from pantocat.campaign.spec import NOMINAL, Campaign, DesignPoint, point_case
+from pantocat.dynamics.domain import (
+    DomainReport,
+    covering_domain,
+    domain_on,
+    shift_result,
+    trim_case,
+    trim_element_values,
+)
 from pantocat.dynamics.simulate import integrate, prepare, to_dataset
 from pantocat.errors import CaseError, PantocatError
-from pantocat.model.case import Case
+from pantocat.model.case import Case, dump_case
 from pantocat.signals.statistics import contact_force_statistics
 from pantocat.system.shared import SharedSystem, prepare_shared, shared_key
 
@@ -72,14 +82,103 @@ PROCESS_CACHE = SystemCache()
 """The shared systems of this process (each worker process has its own)."""
 
 
-def simulate_inputs(inputs: SampleInputs, cache: SystemCache | None = None) -> xr.Dataset:
+def simulate_inputs(inputs: SampleInputs, cache: SystemCache | None = None,
+                    cover: DomainReport | None = None) -> xr.Dataset:
     """Run one sample's inputs on the shared system of its case (from ``cache``, default the
-    process's) and return its result dataset."""
+    process's) and return its result dataset.
+
+    With ``cover`` (the kept range shared by the sample's batch or design point,
+    :func:`pantocat.dynamics.domain.covering_domain`) the sample runs on those spans only
+    (:func:`trim_inputs`) and its result is put back into the line's coordinates; without it,
+    or where the cover cuts nothing, on the full line. The ``domain_*`` attributes say which.
+    """
+    if cover is not None and cover.trimmed:
+        report = domain_on(inputs.case, cover)
+        if report.trimmed:
+            trimmed = trim_inputs(inputs, report)
+            result = shift_result(_run_inputs(trimmed, cache), report)
+            result.attrs["domain_case_toml"] = result.attrs["case_toml"]
+            result.attrs["case_toml"] = dump_case(inputs.case)
+            return result
+    result = _run_inputs(inputs, cache)
+    result.attrs.update({"domain": "full", "domain_reason": (
+        "the design point's runs cut nothing" if cover is not None else
+        "run on the full line (run.domain = 'full' or a chained kind)")})
+    return result
+
+
+def _run_inputs(inputs: SampleInputs, cache: SystemCache | None) -> xr.Dataset:
     shared = (cache or PROCESS_CACHE).get(inputs.case, inputs.contact_wire_section)
     prepared = prepare(inputs.case, shared=shared, contact_wire_offset=inputs.contact_wire_offset,
                        aerodynamic_force=inputs.aerodynamic_force, base_motion=inputs.base_motion)
     rec, wall = integrate(prepared)
     return to_dataset(prepared, rec, wall)
+
+
+def trim_offset(offset: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
+                report: DomainReport
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """A contact-wire offset ``(position [m], offset [m])`` in the coordinates of the trimmed
+    line (positions moved by ``-report.offset_m``; the offset is interpolated at the nodes,
+    so the kept nodes get the same values)."""
+    if offset is None:
+        return None
+    position, value = offset
+    return (np.asarray(position, dtype=float) - report.offset_m, np.asarray(value, dtype=float))
+
+
+def trim_inputs(inputs: SampleInputs, report: DomainReport) -> SampleInputs:
+    """A sample's inputs on the kept spans of ``report`` (:func:`~pantocat.dynamics.domain.
+    domain_on` of the sample's case): the trimmed case (:func:`~pantocat.dynamics.domain.
+    trim_case`: spans, run, section, sensors, measured geometry), the contact-wire offset
+    shifted, the worn section per element of the kept mesh, the aerodynamic force and the
+    base motion cut to the shortened pass (the time grid starts at the same instant and
+    position), and the kind's recorded signals cut to the shortened record."""
+    trimmed = trim_case(inputs.case, report)
+    rows = trimmed.run.n_steps + 1
+    recorded = trimmed.run.n_steps // trimmed.run.record_every + 1
+    section = (None if inputs.contact_wire_section is None else trim_element_values(
+        inputs.contact_wire_section, inputs.case, trimmed, report))
+    motion = (None if inputs.base_motion is None else
+              (inputs.base_motion[0][:rows], inputs.base_motion[1][:rows]))
+    return dataclasses.replace(
+        inputs, case=trimmed, contact_wire_section=section,
+        contact_wire_offset=trim_offset(inputs.contact_wire_offset, report),
+        aerodynamic_force=(None if inputs.aerodynamic_force is None
+                           else inputs.aerodynamic_force[:rows]),
+        base_motion=motion,
+        signals={name: values[:recorded] for name, values in inputs.signals.items()})
+
+
+_COVERS: OrderedDict[tuple[int, int, str], tuple[Campaign, Case, DomainReport | None]] = (
+    OrderedDict())
+
+
+def point_domain(campaign: Campaign, base: Case, point: DesignPoint) -> DomainReport | None:
+    """The kept range every run of a design point shares (None: the full line, for
+    ``run.domain = "full"`` and chained kinds, whose state covers the whole wire).
+
+    One range per design point covers all its samples (a sample list's samples may differ in
+    speed, run and section: the union of their kept spans and the latest pass end,
+    :func:`~pantocat.dynamics.domain.covering_domain`), so that they share one factorization.
+    Kept per process for the last few design points."""
+    key = (id(campaign), id(base), point.name)
+    hit = _COVERS.get(key)
+    if hit is not None and hit[0] is campaign and hit[1] is base:
+        return hit[2]
+    case = point_case(base, point)
+    cover: DomainReport | None = None
+    if case.run.domain != "full" and not campaign.irregularity.chained:
+        cases = [case]
+        if isinstance(campaign.irregularity, SampleList):
+            cases += [p.case for p in sample_entries(campaign.irregularity.samples, case,
+                                                     "irregularity.samples")
+                      if p.case.run.domain != "full"]
+        cover = covering_domain(cases)
+    _COVERS[key] = (campaign, base, cover)  # the references keep the ids from being reused
+    while len(_COVERS) > CACHED_SYSTEMS:
+        _COVERS.popitem(last=False)
+    return cover
 
 
 def contact_displacement_statistics(result: xr.Dataset, section: tuple[float, float]
@@ -145,7 +244,9 @@ def run_campaign_sample(campaign: Campaign, base: Case, point: DesignPoint, inde
         rng = None if index == NOMINAL else sample_rng(campaign, index)
         inputs = campaign.irregularity.draw(
             case, point, SampleContext(index, campaign.samples, rng, state))
-        result = simulate_inputs(inputs, cache)
+        cover = point_domain(campaign, base, point)
+        full = cover is None or inputs.case.run.domain == "full"
+        result = simulate_inputs(inputs, cache, None if full else cover)
         row.update(inputs.row)
         row.update(contact_force_statistics(result, inputs.case.statistics).to_dict())
         row.update(contact_displacement_statistics(result, inputs.case.statistics.section))
@@ -155,8 +256,10 @@ def run_campaign_sample(campaign: Campaign, base: Case, point: DesignPoint, inde
             if clash:
                 raise CaseError("features", clash, "column names other than the statistics'")
             row.update(extra)
+        n_rec = result.sizes["time"]  # a trimmed pass records fewer samples
         signals = {"contact_force": result["contact_force"].values,
-                   "contact_height": result["contact_height"].values[:, 0], **inputs.signals}
+                   "contact_height": result["contact_height"].values[:, 0],
+                   **{name: values[:n_rec] for name, values in inputs.signals.items()}}
     except Exception as exc:  # a failing sample is recorded, the campaign goes on
         row["error"] = error_text(exc)
         result = signals = None

@@ -71,6 +71,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from pantocat.fem.mesh import build_mesh
 from pantocat.model.case import Case, replace
 from pantocat.model.catenary import Catenary, Wire
 
@@ -601,3 +602,40 @@ def shift_result(ds: xr.Dataset, report: DomainReport) -> xr.Dataset:
                                - (report.stub_before_m > 0))
     out.attrs.update(report.attrs())
     return out
+
+
+def trim_element_values(values: np.ndarray, case: Case, trimmed: Case,
+                        report: DomainReport) -> np.ndarray:
+    """Per-element values of ``case``'s wire mesh (e.g. a worn contact wire's section) on the
+    mesh of ``trimmed`` (:func:`trim_case`): each trimmed element takes the value of the full
+    line's element holding its midpoint (the meshes of the kept spans are the same element
+    for element; a stitch-wire stub span takes the elements it lies on).
+
+    Parameters
+    ----------
+    values
+        One value per element of ``case``'s mesh, shape (n_elements,).
+    case, trimmed
+        The full case and its trimmed case.
+    report
+        The :class:`DomainReport` ``trimmed`` was made with.
+
+    Returns
+    -------
+    numpy.ndarray
+        One value per element of ``trimmed``'s mesh.
+
+    Raises
+    ------
+    ValueError
+        When ``values`` has not one value per element of ``case``'s mesh.
+    """
+    full_x = build_mesh(case.catenary, case.run.element_length).node_x
+    values = np.asarray(values)
+    if values.shape[:1] != (full_x.size - 1,):
+        raise ValueError(f"need one value per element of the full line ({full_x.size - 1}), "
+                         f"got shape {values.shape}")
+    part_x = build_mesh(trimmed.catenary, trimmed.run.element_length).node_x + report.offset_m
+    middle = 0.5 * (part_x[1:] + part_x[:-1])
+    index = np.clip(np.searchsorted(full_x, middle) - 1, 0, full_x.size - 2)
+    return values[index]
