@@ -150,8 +150,12 @@ def test_trimmed_run_matches_full_on_small_case() -> None:
                                "run.end_position": 240.0, "statistics.section": [220.0, 240.0]})
     report = trimmed_domain(case)
     assert (report.first_span, report.last_span) == (1, 6)
-    full = pantocat.simulate(case)
-    trimmed = pantocat.simulate(pantocat.replace(case, {"run.domain": "trimmed"}))
+    # the default (run.domain unset) is the trimmed domain; "full" opts out
+    full = pantocat.simulate(pantocat.replace(case, {"run.domain": "full"}))
+    trimmed = pantocat.simulate(case)
+    assert trimmed.attrs["domain"] == "trimmed" and full.attrs["domain"] == "full"
+    assert full.attrs["domain_reason"] == "run.domain = 'full'"
+    assert full.sizes["support"] == 7 and trimmed.sizes["support"] == 6
     assert trimmed.attrs["domain_first_span"] == 1 and trimmed.attrs["domain_offset_m"] == 60.0
     # the droppers of the kept spans, with the full run's span numbers and positions
     kept = full.dropper_span.values >= 1
@@ -172,7 +176,7 @@ def test_nothing_to_cut_runs_the_full_line(small_case: Case) -> None:
     and its pass already ends at the section's end: the full line runs, and says so."""
     report = trimmed_domain(small_case)
     assert (report.first_span, report.last_span, report.trimmed) == (0, 4, False)
-    ds = pantocat.simulate(pantocat.replace(small_case, {"run.domain": "trimmed"}))
+    ds = pantocat.simulate(small_case)  # the default: trimmed where anything can be cut
     assert ds.attrs["domain"] == "full" and ds.attrs["domain_cost_fraction"] == 1.0
     assert ds.sizes["support"] == 5 and "domain_case_toml" not in ds.attrs
 

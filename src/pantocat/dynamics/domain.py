@@ -52,8 +52,8 @@ even first support, so that the zigzag keeps its phase; the pass stops
 ``settle = 5 / f_cut`` seconds of travel after the trailing pantograph leaves the section (the
 zero-phase filter's edge). Cuts are at supports only (whole spans); the cut ends are anchored
 like the line's own ends. With stitch wires, which the line's own end supports do not carry, a
-span without droppers one stitch-wire length long is added beyond each cut end, so that the
-cut-end support keeps its stitch wire (its outer end clamped to the messenger in the middle of
+span without droppers one stitch-wire length (+ 1 m) long is added beyond each cut end, so that the
+cut-end support keeps its stitch wire (its outer end clamped to the messenger inside
 that span) and every kept dropper hangs as in the full line. Multiple reflections (front, then
 rear) travel further and are ignored. EN 50318 at 300 km/h (c = 123.9 m/s, the messenger's
 group speed at 20 Hz): X_f > 911 m and X_r < 109 m, so 15 of 20 spans (60-960 m) are kept and
@@ -83,6 +83,10 @@ MARGIN_SPANS = 2
 
 SETTLE_PERIODS = 5.0
 """Periods of the filter cut-off the pass runs on after the section (zero-phase filter edge)."""
+
+STUB_EXTRA_M = 1.0
+"""A stitch-wire stub span is this much longer than the stitch wire [m] (a catenary's spans
+must be longer than its stitch wires)."""
 
 _POSITION_COORDS = ("support_position", "node_x", "dropper_position", "sensor_position")
 
@@ -386,7 +390,7 @@ def _finish_spans(case: Case, first: int, last: int
     reasons: list[str] = []
 
     def stub(cut: bool) -> float:
-        return float(stitch.length) if stitch is not None and cut else 0.0
+        return float(stitch.length) + STUB_EXTRA_M if stitch is not None and cut else 0.0
 
     geometry = cat.measured_geometry
     # the design zigzag starts with +stagger at the line's first support: keep the trimmed
