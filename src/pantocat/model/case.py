@@ -62,7 +62,8 @@ class RunSettings(FrozenModel):
         None, unit="-", description="Simulated line: 'trimmed' (the default when unset) only "
         "the whole spans the statistics can feel, the pass stopped just after the section "
         "(pantocat.dynamics.domain, docs/numerics.md); 'full' the whole catenary. Results keep "
-        "the original positions and say what was trimmed in their domain_* attributes.")
+        "the original positions and say what was trimmed in their domain_* attributes; the "
+        "runs of a batch or a campaign's design point share one kept range.")
     output_interval: float | None = quantity(
         None, unit="s", description="Sampling interval of the recorded signals (default: the "
         "time step; must be a whole multiple of it). Signals are sampled, not averaged: the "
