@@ -6,7 +6,10 @@ output interval, the statistics settings), add a vertical offset to the contact 
 height, and carry a seed; the catenary, the element length, the time step and the integrator are
 those of the base case (:func:`pantocat.system.shared.shared_key`), so the matrices, their
 factorizations and the dropper influence columns are built once per process
-(:func:`pantocat.system.shared.prepare_shared`) and reused by every sample.
+(:func:`pantocat.system.shared.prepare_shared`) and reused by every sample. Unless the base
+case sets ``run.domain = "full"``, every sample runs on one trimmed line shared by the batch
+(:func:`batch_domain`: the union of the samples' kept spans, issue 18 item 1), each with its
+own shortened pass, and its results are stored in the line's coordinates.
 
 Every sample is checked before anything is written. The output directory then holds::
 

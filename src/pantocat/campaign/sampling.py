@@ -7,7 +7,10 @@ root seed and its index only, never on the executor or the order the samples run
 Runs whose cases share the catenary matrices (:func:`pantocat.system.shared.shared_key`, and
 the same worn section) share one :class:`~pantocat.system.shared.SharedSystem`: each
 process keeps the last few in a :class:`SystemCache`, so an aerodynamic, track or sample-list
-campaign factorizes once per design point and worker, not once per sample.
+campaign factorizes once per design point and worker, not once per sample. Every design
+point's runs share one trimmed line (:func:`point_domain`, issue 18 item 1) unless its case
+sets ``run.domain = "full"`` or the kind is chained (wear); the inputs of a sample are cut to
+it by :func:`trim_inputs` and its results put back into the line's coordinates.
 """
 
 from __future__ import annotations
