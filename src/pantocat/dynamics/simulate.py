@@ -867,7 +867,11 @@ def _simulate_full(case: Case, progress: Callable[[int, int], None] | None,
 
 def _simulate_trimmed(case: Case, progress: Callable[[int, int], None] | None) -> xr.Dataset:
     """The spans of :func:`trimmed_domain` only; the full line where nothing can be cut."""
-    report = trimmed_domain(case)
+    try:
+        report = trimmed_domain(case)
+    except (ValueError, ArithmeticError) as exc:  # a case the rule cannot judge: run it all
+        return _simulate_full(case, progress, None, {"domain": "full", "domain_reason": (
+            f"the domain rule could not judge this case ({exc}); the full line was simulated")})
     if not report.trimmed:
         return _simulate_full(case, progress, None, {
             **report.attrs(), "domain": "full",
