@@ -202,7 +202,7 @@ def test_batch_runs_its_samples_on_one_kept_range(tmp_path: Path) -> None:
     samples = [Sample("fast", {"run.speed_kmh": 320.0, "run.start_position": 190.0}),
                Sample("offset", contact_wire_offset=((0.0, 360.0), (0.0, 0.01)))]
     planned = check_samples(case, samples)
-    cover = batch_domain(case, planned)
+    cover = batch_domain(planned)
     assert cover is not None and (cover.first_span, cover.last_span) == (1, 6)
     summary = run_batch(case, samples, tmp_path / "batch", workers=1, signals=False)
     assert summary.ok

@@ -49,6 +49,9 @@ def test_longer_model_gives_the_same_statistics(en50318_runs: dict, speed: int) 
 
 @pytest.mark.parametrize("speed", [250, 300])
 def test_later_section_gives_the_same_statistics(en50318_runs: dict, speed: int) -> None:
-    case, result, reference = en50318_runs[speed]
+    case, _, reference = en50318_runs[speed]
+    # the later section of the same run: the full model's whole pass (run.domain = "full"), as
+    # the trimmed default stops the pass and cuts the line just after the case's own section
+    result = simulate(replace(case, **{"run.domain": "full"}))
     later = replace(case, **{"statistics.section": [s + SPAN for s in case.statistics.section]})
     _assert_same(reference, contact_force_statistics(result, later.statistics), 0.03)

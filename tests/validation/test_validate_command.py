@@ -26,7 +26,10 @@ def test_validate_json_at_300(capsys: pytest.CaptureFixture[str]) -> None:
     inside = all(lo - 0.05 <= entry[k] <= hi + 0.05 for k, (lo, hi) in ranges.items())
     assert entry["pass"] is inside
     assert code == (0 if inside else 1)
-    assert entry["simulated_s"] == pytest.approx((900 - 240) / (300 / 3.6), abs=1e-3)
+    # the default trimmed domain stops the pass 5 filter periods (20 Hz) after the section's
+    # end at 780 m (docs/numerics.md "Speed-aware domain"): 780 + 83.33 * 0.25 = 800.83 m
+    v = 300 / 3.6
+    assert entry["simulated_s"] == pytest.approx((780 + v * 5 / 20 - 240) / v, abs=1e-3)
 
 
 def test_validate_exits_1_when_a_quantity_is_outside(monkeypatch: pytest.MonkeyPatch,

@@ -234,14 +234,15 @@ def run_batch_task(task: BatchTask) -> SampleOutcome:
                       domain=task.domain)
 
 
-def batch_domain(case: Case, planned: Sequence[PlannedSample]) -> DomainReport | None:
+def batch_domain(planned: Sequence[PlannedSample]) -> DomainReport | None:
     """The kept range shared by a batch's samples (:func:`pantocat.dynamics.domain.
-    covering_domain` of the base case and every sample not set to ``run.domain = "full"``):
-    one trimmed line, so one factorization serves them all. None when the base case sets
-    ``run.domain = "full"`` or nothing can be cut."""
-    if case.run.domain == "full":
+    covering_domain` of every sample whose case does not set ``run.domain = "full"``): one
+    trimmed line, so one factorization serves them all (a batch of one sample runs exactly as
+    ``pantocat.simulate`` runs its case). None when no sample trims or nothing can be cut."""
+    cases = [p.case for p in planned if p.case.run.domain != "full"]
+    if not cases:
         return None
-    cover = covering_domain([case, *(p.case for p in planned if p.case.run.domain != "full")])
+    cover = covering_domain(cases)
     return cover if cover.trimmed else None
 
 
@@ -294,8 +295,12 @@ def run_batch(case: Case, samples: Iterable[Sample], output: Path | str, *,
     n_workers = min(n_workers, len(planned))
     # the base case's own problems (form finding) come out here, before anything is written;
     # the system is kept for the samples run here, and dropped when workers build their own
-    cover = batch_domain(case, planned)
-    base = case if cover is None else trim_case(case, domain_on(case, cover))
+    cover = batch_domain(planned)
+    # the base case's matrices are those of every sample: on the kept range, a trimmed
+    # sample's (the base case itself need not lie inside the samples' range)
+    first = next((p.case for p in planned if cover is not None and p.case.run.domain != "full"),
+                 None)
+    base = case if first is None or cover is None else trim_case(first, domain_on(first, cover))
     if n_workers == 1:
         PROCESS_CACHE.get(base)
     else:

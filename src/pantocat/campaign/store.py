@@ -38,7 +38,9 @@ from pydantic import ValidationError
 
 from pantocat import __version__
 from pantocat.campaign.irregularities import PointRows
+from pantocat.campaign.sampling import point_domain
 from pantocat.campaign.spec import NOMINAL, Campaign, DesignPoint, point_case
+from pantocat.dynamics.domain import DomainReport, domain_on, trim_case
 from pantocat.errors import CaseError, CaseErrors, require
 from pantocat.io.atomic import atomic_path, write_text_atomic
 from pantocat.model.case import Case
@@ -119,8 +121,12 @@ def read_wear_state(directory: Path, index: int) -> NDArray[np.float64] | None:
     return np.asarray(np.load(path), dtype=np.float64)
 
 
-def signal_length(case: Case) -> int:
-    return case.run.n_steps // case.run.record_every + 1
+def signal_length(case: Case, cover: DomainReport | None = None) -> int:
+    """Recorded samples of a run of ``case``: of its trimmed pass on ``cover`` (the design
+    point's kept range, :func:`pantocat.campaign.sampling.point_domain`), or of its full pass."""
+    run = case.run if cover is None or not cover.trimmed else trim_case(
+        case, domain_on(case, cover)).run
+    return run.n_steps // run.record_every + 1
 
 
 def create_signal_store(directory: Path, campaign: Campaign, base: Case) -> None:
@@ -131,7 +137,7 @@ def create_signal_store(directory: Path, campaign: Campaign, base: Case) -> None
     for point in campaign.design_points:
         # every array on its own: a store interrupted while being built is completed on resume
         case = point_case(base, point)
-        n = signal_length(case)
+        n = signal_length(case, point_domain(campaign, base, point))
         group = root.require_group(point.name)
         group.attrs.update({"speed_kmh": case.run.speed_kmh,
                             "static_force_N": case.pantograph.static_force,
