@@ -24,7 +24,7 @@ from pantocat.dynamics.domain import (
 )
 from pantocat.fem.mesh import build_mesh
 from pantocat.io.case_file import dump_case
-from pantocat.report.html import _without_domain
+from pantocat.report.html import _without_domain, run_page
 from pantocat.signals.statistics import contact_force_statistics
 from pantocat.verification.en50318 import reference_case
 
@@ -60,6 +60,9 @@ def test_cli_run_prints_the_domain_and_statistics_json_holds_it(
     assert block["offset_m"] == 60.0 and "case_toml" not in block
     assert block["cost_fraction"] == pytest.approx(300.0 / 360.0, rel=1e-12)
     assert "domain" not in (tmp_path / "out" / "case.toml").read_text(encoding="utf-8")
+    # the HTML run report shows the same line in its run settings
+    assert '<td>simulated line</td><td>trimmed domain: spans 1..5 of 6 kept' in run_page(
+        tmp_path / "out")
 
 
 def test_reference_ranges_ignore_the_domain() -> None:
