@@ -242,7 +242,10 @@ def batch_domain(planned: Sequence[PlannedSample]) -> DomainReport | None:
     cases = [p.case for p in planned if p.case.run.domain != "full"]
     if not cases:
         return None
-    cover = covering_domain(cases)
+    try:
+        cover = covering_domain(cases)
+    except (ValueError, ArithmeticError):  # a case the rule cannot judge: the full line
+        return None
     return cover if cover.trimmed else None
 
 

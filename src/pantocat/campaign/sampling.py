@@ -177,7 +177,10 @@ def point_domain(campaign: Campaign, base: Case, point: DesignPoint) -> DomainRe
             cases += [p.case for p in sample_entries(campaign.irregularity.samples, case,
                                                      "irregularity.samples")
                       if p.case.run.domain != "full"]
-        cover = covering_domain(cases)
+        try:
+            cover = covering_domain(cases)
+        except (ValueError, ArithmeticError):  # a case the rule cannot judge: the full line
+            cover = None
     _COVERS[key] = (campaign, base, cover)  # the references keep the ids from being reused
     while len(_COVERS) > CACHED_SYSTEMS:
         _COVERS.popitem(last=False)
