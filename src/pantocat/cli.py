@@ -259,6 +259,7 @@ def _parser() -> argparse.ArgumentParser:
                       help="worker processes (default: all cores; 1 runs in this process)")
     camp.add_argument("--resume", action="store_true",
                       help="continue the campaign in OUTDIR without recomputing finished samples")
+    _backend_option(camp)
     where = camp.add_mutually_exclusive_group()
     where.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                        help="run the samples on this Dask scheduler's workers (they must see "
@@ -936,7 +937,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
                          resume=args.resume, scheduler=args.scheduler,
                          local_cluster=args.local_cluster, progress=progress,
                          notice=lambda message: print(f"note: {message}", file=sys.stderr),
-                         limits=_limits(args))
+                         limits=_limits(args), stepper=_ensemble_backend(args.backend))
     except (KeyboardInterrupt, SystemExit, OutputError) as exc:
         if isinstance(exc, OutputError):
             print(f"error: {exc}", file=sys.stderr)
@@ -947,6 +948,29 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     report = campaign_report(args.output)
     _print_campaign(report, args.json)
     return 1 if any(entry["failed"] for entry in report.values()) else 0
+
+
+def _backend_option(parser: argparse.ArgumentParser) -> None:
+    """``--backend {cpu,gpu}`` of ``pantocat campaign``."""
+    parser.add_argument(
+        "--backend", choices=("cpu", "gpu"), default="cpu",
+        help="cpu (default): each sample on its own; gpu: a design point's samples prepared "
+             "here and stepped together on a CUDA GPU (pip install \"pantocat[gpu]\"; "
+             "installation and height_spectrum campaigns, one pantograph without a pan head)")
+
+
+def _ensemble_backend(name: str) -> Any:
+    """The campaign's ensemble backend: None for ``cpu``; the GPU's for ``gpu``."""
+    if name != "gpu":
+        return None
+    # The one lazy import of the GPU backend (numba.cuda and its toolkit): only when --backend
+    # gpu is chosen, so the CPU path never loads it.
+    try:
+        from pantocat.dynamics.gpu import GpuEnsemble
+    except ImportError as exc:
+        raise CaseError("backend", "gpu", f"numba.cuda, which cannot be imported ({exc}): pip "
+                        "install \"pantocat[gpu]\"") from None
+    return GpuEnsemble()
 
 
 def _campaign_kept(args: argparse.Namespace, what: str) -> None:

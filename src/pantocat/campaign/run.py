@@ -18,6 +18,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from pantocat.campaign.ensemble import EnsembleStepper, check_ensemble, run_ensemble
 from pantocat.campaign.executors import check_executor, execute
 from pantocat.campaign.sampling import RowFeatures, failed_row, run_campaign_sample
 from pantocat.campaign.spec import NOMINAL, Campaign, campaign_cost, point_case
@@ -95,7 +96,7 @@ def run_campaign(campaign: Campaign, base: Case, output: Path | str, *,
                  progress: Callable[[int, int], None] | None = None,
                  features: RowFeatures | None = None,
                  notice: Callable[[str], None] | None = None,
-                 limits: Limits | None = None) -> Path:
+                 limits: Limits | None = None, stepper: EnsembleStepper | None = None) -> Path:
     """Run every (design point, sample) and the nominal runs; return ``statistics.parquet``.
 
     Parameters
@@ -123,6 +124,11 @@ def run_campaign(campaign: Campaign, base: Case, output: Path | str, *,
         The most one run may cost (:class:`pantocat.dynamics.cost.Limits`; default: half of
         this machine's memory for all local workers together, an hour per run), checked
         before anything is written (:func:`pantocat.campaign.spec.campaign_cost`).
+    stepper
+        An ensemble backend (:mod:`pantocat.campaign.ensemble`, e.g.
+        :class:`pantocat.dynamics.gpu.GpuEnsemble`): each design point's samples are prepared
+        in ``workers`` processes and stepped together by it; None: each sample on its own (the
+        CPU backend).
 
     Each sample's result depends on its seed only, so every way of running gives the same
     rows. A run that fails is recorded with its error and the campaign goes on; a worker that
@@ -149,6 +155,9 @@ def run_campaign(campaign: Campaign, base: Case, output: Path | str, *,
         When the file system refuses a write (full, read-only); the finished samples stay.
     """
     n_local = check_executor(workers, scheduler, local_cluster)
+    if stepper is not None:
+        check_ensemble(campaign, base, stepper, features=features, scheduler=scheduler,
+                       local_cluster=local_cluster)
     # runs at once on this machine: the local workers (or cluster), one per remote worker
     here = local_cluster or 1 if scheduler is not None or local_cluster is not None else n_local
     campaign_cost(campaign, base, limits, concurrent=min(
@@ -171,13 +180,13 @@ def run_campaign(campaign: Campaign, base: Case, output: Path | str, *,
     with directory_lock(output, notice=notice or warn):
         return _run_locked(campaign, base, output, workers=workers, resume=resume,
                            scheduler=scheduler, local_cluster=local_cluster, progress=progress,
-                           features=features)
+                           features=features, stepper=stepper)
 
 
 def _run_locked(campaign: Campaign, base: Case, output: Path, *, workers: int | None,
                 resume: bool, scheduler: str | None, local_cluster: int | None,
                 progress: Callable[[int, int], None] | None,
-                features: RowFeatures | None) -> Path:
+                features: RowFeatures | None, stepper: EnsembleStepper | None = None) -> Path:
     """:func:`run_campaign` in its directory, once it holds the directory's lock."""
     if resume:
         try:
@@ -229,8 +238,13 @@ def _run_locked(campaign: Campaign, base: Case, output: Path, *, workers: int | 
         base_json = json.dumps(base.model_dump(mode="json"))
         tasks = [CampaignTask(campaign_json, base_json, name, index, str(output), features)
                  for name, index in runs if not part_path(output, name, index).exists()]
-        execute(tasks, run_task, advance, lost, workers=workers, scheduler=scheduler,
-                local_cluster=local_cluster)
+        if stepper is None:
+            execute(tasks, run_task, advance, lost, workers=workers, scheduler=scheduler,
+                    local_cluster=local_cluster)
+        else:  # an ensemble backend: a design point's samples stepped together
+            run_ensemble(campaign, base, tasks, stepper,
+                         lambda row, signals: _store(output, campaign, row, signals), advance,
+                         execute, workers)
     except BaseException:  # Ctrl-C, SIGTERM, a full disk or an error of ours: the finished
         # samples stay; a status that cannot be written (the disk is full) says "running"
         with contextlib.suppress(OSError, OutputError):

@@ -16,6 +16,7 @@ import hashlib
 import time
 import traceback
 from collections import OrderedDict
+from collections.abc import Callable
 from typing import Any, Protocol
 
 import numpy as np
@@ -126,7 +127,9 @@ class RowFeatures(Protocol):
 
 def run_campaign_sample(campaign: Campaign, base: Case, point: DesignPoint, index: int,
                         state: NDArray[np.float64] | None = None,
-                        cache: SystemCache | None = None, features: RowFeatures | None = None
+                        cache: SystemCache | None = None, features: RowFeatures | None = None,
+                        inputs: SampleInputs | None = None,
+                        simulate: Callable[[SampleInputs], xr.Dataset] | None = None
                         ) -> tuple[dict[str, Any], dict[str, NDArray[np.float64]] | None,
                                    xr.Dataset | None]:
     """Simulate sample ``index`` (or the nominal run, :data:`NOMINAL`) of a design point.
@@ -135,6 +138,9 @@ def run_campaign_sample(campaign: Campaign, base: Case, point: DesignPoint, inde
     never raises for a failing sample (the row holds the error). ``state``: a chained kind's
     state before this sample (wear: the section lost per element [mm²]). ``features``: extra
     columns computed from the result (:class:`RowFeatures`); a failure there fails the sample.
+    ``inputs`` and ``simulate``: the hook of an ensemble backend
+    (:mod:`pantocat.campaign.ensemble`): the sample's inputs already drawn, and the function
+    giving their result (default: :func:`simulate_inputs`).
     """
     row: dict[str, Any] = {"design_point": point.name, "sample": index, "seed": campaign.seed,
                            "error": None}
@@ -143,9 +149,10 @@ def run_campaign_sample(campaign: Campaign, base: Case, point: DesignPoint, inde
     try:
         case = point_case(base, point)
         rng = None if index == NOMINAL else sample_rng(campaign, index)
-        inputs = campaign.irregularity.draw(
-            case, point, SampleContext(index, campaign.samples, rng, state))
-        result = simulate_inputs(inputs, cache)
+        if inputs is None:
+            inputs = campaign.irregularity.draw(
+                case, point, SampleContext(index, campaign.samples, rng, state))
+        result = simulate_inputs(inputs, cache) if simulate is None else simulate(inputs)
         row.update(inputs.row)
         row.update(contact_force_statistics(result, inputs.case.statistics).to_dict())
         row.update(contact_displacement_statistics(result, inputs.case.statistics.section))

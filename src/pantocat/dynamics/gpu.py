@@ -749,7 +749,7 @@ class GpuEnsemble:
         return max(1, min(self.max_batch, int(DEVICE_MEMORY_SHARE * free / bytes_per_run(run))))
 
     def run(self, runs: Sequence[PreparedRun]
-            ) -> list[tuple[kernels.Recorder, float] | SimulationError]:
+            ) -> list[tuple[kernels.Recorder, float] | Exception]:
         """Step ``runs`` (one design: same mesh, droppers, pantograph, run) in batches.
 
         Parameters
@@ -764,7 +764,7 @@ class GpuEnsemble:
             Per run, its recorder (dropper forces NaN) and the stepping wall time of its batch
             [s], or the :class:`SimulationError` of a run that diverged.
         """
-        out: list[tuple[kernels.Recorder, float] | SimulationError] = []
+        out: list[tuple[kernels.Recorder, float] | Exception] = []
         if not runs:
             return out
         size = self.batch_size(runs[0])
@@ -773,7 +773,7 @@ class GpuEnsemble:
         return out
 
     def _run_batch(self, runs: Sequence[PreparedRun]
-                   ) -> list[tuple[kernels.Recorder, float] | SimulationError]:
+                   ) -> list[tuple[kernels.Recorder, float] | Exception]:
         first = runs[0]
         for run in runs:
             check_case(run.case)
@@ -889,7 +889,7 @@ class GpuEnsemble:
         diverged_at[~np.isfinite(u_end).all(axis=0) & (diverged_at < 0)] = first.n_steps
         host_rec = [x.copy_to_host() for x in rec]
         host_counters = counters.copy_to_host()
-        out: list[tuple[kernels.Recorder, float] | SimulationError] = []
+        out: list[tuple[kernels.Recorder, float] | Exception] = []
         for s, run in enumerate(runs):
             if diverged_at[s] >= 0:
                 out.append(SimulationError(
