@@ -862,8 +862,10 @@ class GpuEnsemble:
         rec = [zeros((n_rec,)), zeros((n_rec,)), zeros((n_rec, n_runs)), zeros((n_rec, n_runs)),
                zeros((n_rec, n_p, n_runs)), zeros((n_rec, n_p, n_runs)),
                zeros((n_rec, n_p, n_runs)), zeros((n_rec, n_s, n_runs))]
-        blocks = (n_runs + THREADS_PER_BLOCK - 1) // THREADS_PER_BLOCK
-        _record_kernel[blocks, THREADS_PER_BLOCK](
+        # the simulator runs one Python thread per CUDA thread: no idle ones there
+        threads = min(THREADS_PER_BLOCK, n_runs) if simulator_enabled() else THREADS_PER_BLOCK
+        blocks = (n_runs + threads - 1) // threads
+        _record_kernel[blocks, threads](
             line_f_d, line_i_d, node_x_d, cw_dof_d, cw_static_d, support_d, dev["u"], dev["up"],
             dev["vp"], dev["ap"], dev["fc"], dev["contact_element"], *rec)
         cuda.synchronize()
@@ -872,7 +874,7 @@ class GpuEnsemble:
         k = 0
         while k < first.n_steps:
             k_next = min(first.n_steps, k + CHUNK_STEPS)
-            _step_kernel[blocks, THREADS_PER_BLOCK](
+            _step_kernel[blocks, threads](
                 k, k_next, coef_d, line_f_d, line_i_d, node_x_d, cw_dof_d, cw_static_d,
                 support_d, *panto_d, *op_d, *drop_d,
                 dev["u"], dev["v"], dev["a"], work[0], work[1], dev["up"], dev["vp"],
