@@ -736,6 +736,10 @@ class GpuEnsemble:
     def __init__(self, max_batch: int = MAX_BATCH) -> None:
         check_device()
         self.max_batch = max(1, int(max_batch))
+        self.stepping_s = 0.0
+        """Wall time of the stepping kernels so far [s] (the benchmark's)."""
+        self.batches = 0
+        """Batches stepped so far."""
 
     def check(self, case: Case) -> None:
         """Refuse a case outside the backend's scope (:func:`check_case`)."""
@@ -887,6 +891,8 @@ class GpuEnsemble:
             bad = ~np.isfinite(fc_now) & (diverged_at < 0)
             diverged_at[bad] = k
         wall = _time.perf_counter() - start
+        self.stepping_s += wall
+        self.batches += 1
         u_end = dev["u"].copy_to_host()
         diverged_at[~np.isfinite(u_end).all(axis=0) & (diverged_at < 0)] = first.n_steps
         host_rec = [x.copy_to_host() for x in rec]
