@@ -137,9 +137,30 @@ SIMULATED = textwrap.dedent("""
     import numpy as np
     from pantocat.campaign import load_campaign, load_signals, run_campaign
     from pantocat.campaign.store import CampaignStore
+    from scipy.linalg import cholesky_banded
+    from pantocat.dynamics import gpu
+    from pantocat.dynamics._kernels import _scaled_factor
     from pantocat.dynamics.gpu import GpuEnsemble
     import pandas as pd
     tmp = Path(sys.argv[1])
+    # both sweeps of the device code (generic, and kd = 5 in registers), called on the host
+    # (the simulator allows it), on a random diagonally dominant band matrix against LAPACK
+    rng = np.random.default_rng(0)
+    n, kd = 40, 5
+    dense = np.zeros((n, n))
+    for k in range(1, kd + 1):
+        off = rng.normal(size=n - k)
+        dense += np.diag(off, k) + np.diag(off, -k)
+    dense += np.diag(np.abs(dense).sum(axis=1) + 1.0)
+    lower = np.array([np.concatenate([np.diag(dense, -k), np.zeros(k)]) for k in range(kd + 1)])
+    fwd, bwd, inv = _scaled_factor(cholesky_banded(lower, lower=True))
+    rhs = rng.normal(size=n)
+    exact = np.linalg.solve(dense, rhs)
+    solve_error = []
+    for solve in (gpu._solve, gpu._solve_kd5):
+        b = rhs[:, None].copy()
+        solve(fwd[:, :, None], bwd[:, :, None], inv[:, None], b, 0)
+        solve_error.append(float(np.abs(b[:, 0] - exact).max() / np.abs(exact).max()))
     campaign, base = load_campaign(tmp / "camp.toml")
     run_campaign(campaign, base, tmp / "gpu", workers=1, stepper=GpuEnsemble())
     run_campaign(campaign, base, tmp / "cpu", workers=1)
@@ -150,6 +171,7 @@ SIMULATED = textwrap.dedent("""
         "columns": [list(rows[k].columns) for k in ("gpu", "cpu")],
         "rows": {k: rows[k].drop(columns=["wall_s"]).to_dict("list") for k in rows},
         "force": {k: signals[k]["contact_force"].values.tolist() for k in signals},
+        "solve_error": solve_error,
     }))
 """)
 
@@ -177,6 +199,8 @@ def test_gpu_kernel_in_the_simulator_matches_the_cpu_path(tmp_path: Path) -> Non
                           capture_output=True, text=True, timeout=120, cwd=ROOT, check=False)
     assert done.returncode == 0, done.stderr[-3000:]
     out = json.loads(done.stdout.strip().splitlines()[-1])
+    # a well-conditioned system (diagonally dominant): relative error at round-off, 1e-12
+    assert max(out["solve_error"]) < 1e-12
     assert out["columns"][0] == out["columns"][1]  # rows identical in form
     gpu_rows, cpu_rows = out["rows"]["gpu"], out["rows"]["cpu"]
     assert gpu_rows["sample"] == cpu_rows["sample"] == [-1, 0]

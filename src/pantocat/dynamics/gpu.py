@@ -201,6 +201,36 @@ def _solve(fwd, bwd, inv, b, s):  # type: ignore[no-untyped-def]
 
 
 @cuda.jit(device=True)
+def _solve_kd5(fwd, bwd, inv, b, s):  # type: ignore[no-untyped-def]
+    """:func:`_solve` for half-bandwidth 5 (one contact wire), the last five results kept in
+    registers: each row's dependency chain then waits on one multiply-add, not on reading back
+    the row just stored (kernels._solve_kd5's idea)."""
+    n = b.shape[0]
+    for i in range(5):
+        acc = b[i, s] * inv[i, s]
+        for k in range(i, 0, -1):
+            acc -= fwd[i, k, s] * b[i - k, s]
+        b[i, s] = acc
+    x1, x2, x3, x4, x5 = b[4, s], b[3, s], b[2, s], b[1, s], b[0, s]
+    for r in range(5, n):
+        x = (b[r, s] * inv[r, s] - fwd[r, 5, s] * x5 - fwd[r, 4, s] * x4) - (
+            fwd[r, 3, s] * x3 + fwd[r, 2, s] * x2) - fwd[r, 1, s] * x1
+        b[r, s] = x
+        x5, x4, x3, x2, x1 = x4, x3, x2, x1, x
+    for i in range(n - 1, n - 6, -1):
+        acc = b[i, s] * inv[i, s]
+        for k in range(n - 1 - i, 0, -1):
+            acc -= bwd[i, k, s] * b[i + k, s]
+        b[i, s] = acc
+    x1, x2, x3, x4, x5 = b[n - 5, s], b[n - 4, s], b[n - 3, s], b[n - 2, s], b[n - 1, s]
+    for r in range(n - 6, -1, -1):
+        x = (b[r, s] * inv[r, s] - bwd[r, 5, s] * x5 - bwd[r, 4, s] * x4) - (
+            bwd[r, 3, s] * x3 + bwd[r, 2, s] * x2) - bwd[r, 1, s] * x1
+        b[r, s] = x
+        x5, x4, x3, x2, x1 = x4, x3, x2, x1, x
+
+
+@cuda.jit(device=True)
 def _truncated_column(fwd, bwd, inv, dof, tol, out, slot, c, s):  # type: ignore[no-untyped-def]
     """out[slot, c, :, s] = S⁻¹ e_dof cut where it has decayed (kernels.truncated_solve with a
     unit source); ``out`` zero on entry; returns the window (lo, hi)."""
@@ -435,7 +465,10 @@ def _step_kernel(k_begin, k_end, coef, line_f, line_i, node_x, cw_dof, cw_static
                         rhs[mw_dof[d], s] -= alpha * c_d
                     if cwd_dof[d] >= 0:
                         rhs[cwd_dof[d], s] += alpha * c_d
-        _solve(fwd, bwd, inv, rhs, s)
+        if kd == 5 and n > 10:
+            _solve_kd5(fwd, bwd, inv, rhs, s)
+        else:
+            _solve(fwd, bwd, inv, rhs, s)
         # ---- free motion of the pantograph
         for i in range(n_p):
             acc = beta1 * p_force[i, s] - alpha * p_force[i, s]
