@@ -139,7 +139,8 @@ FLAGS = {"output": "-o/--output", "overwrite": "--overwrite", "resume": "--resum
          "to_date": "--to-date", "date": "--date", "kp_bin_m": "--kp-bin-m",
          "limit": "--limit", "days": "--days", "length_km": "--length-km",
          "port": "--port", "token": "--token", "sample_every": "--sample-every",
-         "max_memory": "--max-memory", "max_time": "--max-time", "no_limits": "--no-limits"}
+         "max_memory": "--max-memory", "max_time": "--max-time", "no_limits": "--no-limits",
+         "backend": "--backend"}
 """The library's parameter names (in its errors) and this interface's flags for them."""
 
 
