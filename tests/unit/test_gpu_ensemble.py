@@ -131,6 +131,69 @@ def test_dropper_windows_hold_every_runs_columns() -> None:
             assert np.array_equal(dense, packed)  # exact: a copy, no arithmetic
 
 
+def _tiny_campaign(tmp_path: Path, samples: int, steps: int = 50, signals: bool = True) -> Path:
+    """The shared small case cut to 2 spans of 2 m elements and ``steps`` steps (the filter
+    needs 50 recorded samples), with a 300 N static force (droppers above the head are slack
+    at rest), and a level-3 installation campaign of it."""
+    import tomli_w
+
+    dx = steps * 0.5e-3 * 300.0 / 3.6
+    data = shared_case.data(**{"catenary.spans.0.repeat": 2, "run.element_length": 2.0,
+                               "pantograph.static_force": 300.0,
+                               "run.end_position": 60.0 + dx,
+                               "statistics.section": [60.0, 60.0 + dx]})
+    (tmp_path / "case.toml").write_text(tomli_w.dumps(data), encoding="utf-8")
+    path = tmp_path / "camp.toml"
+    path.write_text(
+        f'schema_version = 1\ncase = "case.toml"\nsamples = {samples}\nseed = 5\n'
+        f'signals = {str(signals).lower()}\n[irregularity]\nkind = "installation"\nlevel = 3\n'
+        '[[design_points]]\nname = "v300"\nspeed_kmh = 300.0\n', encoding="utf-8")
+    return path
+
+
+class _CpuStepper(_Stepper):
+    """An ensemble backend that steps each run with the CPU loop, two runs a batch: the engine's
+    batching, preparation and row code tested without the simulator."""
+
+    def __init__(self) -> None:
+        self.batches: list[int] = []
+
+    def batch_size(self, run: object) -> int:
+        return 2
+
+    def run(self, runs: object) -> list[object]:
+        from pantocat.dynamics.simulate import integrate
+
+        self.batches.append(len(runs))  # type: ignore[arg-type]
+        return [integrate(r) for r in runs]  # type: ignore[attr-defined]
+
+
+def test_the_ensemble_engine_gives_the_cpu_rows_in_batches_and_resumes(tmp_path: Path) -> None:
+    import pandas as pd
+
+    from pantocat.campaign import load_campaign, run_campaign
+    from pantocat.campaign.store import part_path
+
+    campaign, base = load_campaign(_tiny_campaign(tmp_path, samples=3, signals=False))
+    stepper = _CpuStepper()
+    run_campaign(campaign, base, tmp_path / "ens", workers=1, stepper=stepper)
+    # the first run alone sets the batch size (2), then batches of 2: 4 runs in 2 batches
+    assert stepper.batches == [2, 2]
+    run_campaign(campaign, base, tmp_path / "cpu", workers=1)
+
+    def rows(name: str) -> pd.DataFrame:
+        table = pd.read_parquet(tmp_path / name / "statistics.parquet")
+        return table.sort_values("sample").drop(columns=["wall_s"]).reset_index(drop=True)
+
+    # the same runs through the same row code: equal, not merely close
+    pd.testing.assert_frame_equal(rows("ens"), rows("cpu"), check_exact=True)
+    part_path(tmp_path / "ens", "v300", 1).unlink()
+    stepper.batches.clear()
+    run_campaign(campaign, base, tmp_path / "ens", workers=1, stepper=stepper, resume=True)
+    assert stepper.batches == [1]  # only the missing sample ran again
+    pd.testing.assert_frame_equal(rows("ens"), rows("cpu"), check_exact=True)
+
+
 SIMULATED = textwrap.dedent("""
     import json, sys
     from pathlib import Path
@@ -178,22 +241,12 @@ SIMULATED = textwrap.dedent("""
 
 @pytest.mark.slow
 def test_gpu_kernel_in_the_simulator_matches_the_cpu_path(tmp_path: Path) -> None:
-    # 50 steps (the filter needs 50 recorded samples) of a 2-span line with 2 m elements, a
-    # 300 N static force (droppers above the head are slack at rest: the slack rows of the
-    # active set are exercised); the nominal run and one level-3 installation sample (its own
-    # factor: the dropper masses follow the built lengths; its own wire heights and preloads)
+    # the tiny campaign (_tiny_campaign: slack droppers above the head, so the slack rows of
+    # the active set are exercised): the nominal run and one level-3 installation sample (its
+    # own factor, as the dropper masses follow the built lengths; its own wire heights and
+    # preloads)
     steps = 50
-    dx = steps * 0.5e-3 * 300.0 / 3.6
-    import tomli_w
-    data = shared_case.data(**{"catenary.spans.0.repeat": 2, "run.element_length": 2.0,
-                               "pantograph.static_force": 300.0,
-                               "run.end_position": 60.0 + dx,
-                               "statistics.section": [60.0, 60.0 + dx]})
-    (tmp_path / "case.toml").write_text(tomli_w.dumps(data), encoding="utf-8")
-    (tmp_path / "camp.toml").write_text(
-        'schema_version = 1\ncase = "case.toml"\nsamples = 1\nseed = 5\n[irregularity]\n'
-        'kind = "installation"\nlevel = 3\n[[design_points]]\nname = "v300"\n'
-        'speed_kmh = 300.0\n', encoding="utf-8")
+    _tiny_campaign(tmp_path, samples=1, steps=steps)
     env = {**os.environ, gpu.SIMULATOR_VARIABLE: "1"}
     done = subprocess.run([sys.executable, "-c", SIMULATED, str(tmp_path)], env=env,
                           capture_output=True, text=True, timeout=120, cwd=ROOT, check=False)
