@@ -225,8 +225,27 @@ SIMULATED = textwrap.dedent("""
         solve(fwd[:, :, None], bwd[:, :, None], inv[:, None], b, 0)
         solve_error.append(float(np.abs(b[:, 0] - exact).max() / np.abs(exact).max()))
     campaign, base = load_campaign(tmp / "camp.toml")
-    run_campaign(campaign, base, tmp / "gpu", workers=1, stepper=GpuEnsemble())
+    # end to end with one thread per run (the cheaper kernel in the simulator)
+    stepper = GpuEnsemble(chains=False)
+    run_campaign(campaign, base, tmp / "gpu", workers=1, stepper=stepper)
     run_campaign(campaign, base, tmp / "cpu", workers=1)
+    # the default kernel, a thread per chain of the partitioned factor: 6 steps of the nominal
+    # case and of the same case with a contact-wire offset rising to 2 cm, against the CPU loop
+    import dataclasses
+    from pantocat.dynamics.simulate import integrate, prepare
+    from pantocat.system.shared import prepare_shared
+    from pantocat.campaign import point_case
+    case = point_case(base, campaign.design_points[0])
+    shared = prepare_shared(case)
+    runs = [dataclasses.replace(prepare(case, shared=shared, contact_wire_offset=offset),
+                                n_steps=6)
+            for offset in (None, (np.array([0.0, 120.0]), np.array([0.0, 0.02])))]
+    chains = GpuEnsemble()
+    gpu_recs = chains.run(runs)
+    chains_error = max(float(np.abs(g[0].contact_force - integrate(r)[0].contact_force).max())
+                         for g, r in zip(gpu_recs, runs))
+    offset_effect = float(np.abs(gpu_recs[1][0].contact_force
+                                 - gpu_recs[0][0].contact_force).max())
     rows = {k: pd.read_parquet(tmp / k / "statistics.parquet").sort_values("sample")
             for k in ("gpu", "cpu")}
     signals = {k: load_signals(tmp / k, "v300") for k in ("gpu", "cpu")}
@@ -234,7 +253,8 @@ SIMULATED = textwrap.dedent("""
         "columns": [list(rows[k].columns) for k in ("gpu", "cpu")],
         "rows": {k: rows[k].drop(columns=["wall_s"]).to_dict("list") for k in rows},
         "force": {k: signals[k]["contact_force"].values.tolist() for k in signals},
-        "solve_error": solve_error,
+        "solve_error": solve_error, "lanes": [stepper.lanes, chains.lanes],
+        "chains_error": chains_error, "offset_effect": offset_effect,
     }))
 """)
 
@@ -254,6 +274,9 @@ def test_gpu_kernel_in_the_simulator_matches_the_cpu_path(tmp_path: Path) -> Non
     out = json.loads(done.stdout.strip().splitlines()[-1])
     # a well-conditioned system (diagonally dominant): relative error at round-off, 1e-12
     assert max(out["solve_error"]) < 1e-12
+    assert out["lanes"] == [1, 4]  # both kernels ran: a thread per run, a thread per chain
+    assert out["chains_error"] < 1e-6  # N, the bound below
+    assert out["offset_effect"] > 1e-3  # N: the offset run is another run (not a copy)
     assert out["columns"][0] == out["columns"][1]  # rows identical in form
     gpu_rows, cpu_rows = out["rows"]["gpu"], out["rows"]["cpu"]
     assert gpu_rows["sample"] == cpu_rows["sample"] == [-1, 0]

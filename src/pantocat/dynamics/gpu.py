@@ -46,6 +46,7 @@ from numpy.typing import NDArray
 from pantocat.dynamics import _kernels as kernels
 from pantocat.dynamics.simulate import PreparedRun, _initial_state
 from pantocat.errors import CaseError, SimulationError
+from pantocat.fem.partitioned import CHAINS
 from pantocat.model.case import Case
 
 THREADS_PER_BLOCK = 64
@@ -231,6 +232,76 @@ def _solve_kd5(fwd, bwd, inv, b, s):  # type: ignore[no-untyped-def]
 
 
 @cuda.jit(device=True)
+def _chain_sweep(cf, cb, ci, b, start, length, s):  # type: ignore[no-untyped-def]
+    """Forward and backward sweeps of one part of the partitioned factor, rows
+    [start, start + length) (kernels._chain_row_forward / _backward)."""
+    kd = cf.shape[1] - 1
+    for t in range(length):
+        r = start + t
+        acc = b[r, s] * ci[r, s]
+        for k in range(min(kd, t), 0, -1):
+            acc -= cf[r, k, s] * b[r - k, s]
+        b[r, s] = acc
+    last = start + length - 1
+    for t in range(length):
+        r = last - t
+        acc = b[r, s] * ci[r, s]
+        for k in range(min(kd, t), 0, -1):
+            acc -= cb[r, k, s] * b[r + k, s]
+        b[r, s] = acc
+
+
+@cuda.jit(device=True)
+def _separators(part_start, part_length, cpl_l, cpl_r, sep_inv, sep_g, b, s
+                ):  # type: ignore[no-untyped-def]
+    """The separator rows of b from the parts' sweeps (kernels._partitioned_solve)."""
+    kd = cpl_l.shape[1]
+    n_sep = part_start.shape[0] - 1
+    for j in range(n_sep):
+        end = part_start[j] + part_length[j]
+        nxt = part_start[j + 1]
+        for r in range(kd):
+            acc = b[end + r, s]
+            for c in range(kd):
+                acc -= cpl_l[j, r, c, s] * b[end - kd + c, s]
+                acc -= cpl_r[j, r, c, s] * b[nxt + c, s]
+            sep_g[j * kd + r, s] = acc
+    for j in range(n_sep):
+        end = part_start[j] + part_length[j]
+        for r in range(kd):
+            row = j * kd + r
+            acc = 0.0
+            for c in range(n_sep * kd):
+                acc += sep_inv[row, c, s] * sep_g[c, s]
+            b[end + r, s] = acc
+
+
+@cuda.jit(device=True)
+def _spikes(part_start, part_length, sp_meta, sp_val, b, j, kd, s):  # type: ignore[no-untyped-def]
+    """Part j's rows corrected by its spikes times the separators' values
+    (kernels._partitioned_solve); the spikes on common windows (zero-padded)."""
+    n_sep = part_start.shape[0] - 1
+    if j > 0:
+        ptr = sp_meta[j, 0]
+        sep = part_start[j] - kd
+        for i in range(sp_meta[j, 1]):
+            acc = 0.0
+            for c in range(kd):
+                acc += sp_val[ptr + i * kd + c, s] * b[sep + c, s]
+            b[part_start[j] + i, s] -= acc
+    if j < n_sep:
+        ptr = sp_meta[j, 2]
+        rows = sp_meta[j, 3]
+        sep = part_start[j] + part_length[j]
+        first = sep - rows
+        for i in range(rows):
+            acc = 0.0
+            for c in range(kd):
+                acc += sp_val[ptr + i * kd + c, s] * b[sep + c, s]
+            b[first + i, s] -= acc
+
+
+@cuda.jit(device=True)
 def _truncated_column(fwd, bwd, inv, dof, tol, out, slot, c, s):  # type: ignore[no-untyped-def]
     """out[slot, c, :, s] = S⁻¹ e_dof cut where it has decayed (kernels.truncated_solve with a
     unit source); ``out`` zero on entry; returns the window (lo, hi)."""
@@ -403,16 +474,26 @@ def _step_kernel(k_begin, k_end, coef, line_f, line_i, node_x, cw_dof, cw_static
                  slack, slack_force, fc, contact_active, contact_element, prev_shape,
                  cached_element, slot_lr, win, node_cols, node_win, node_of_slot,
                  t_corr, g_wc, active, sa, sb, counters,
-                 rec_time, rec_pos, rec_fc, rec_h, rec_up, rec_vp, rec_ap,
-                 rec_sup):  # type: ignore[no-untyped-def]
-    """Steps k_begin + 1 .. k_end of every run (kernels.run_steps for one contact point)."""
-    s = cuda.grid(1)
-    if s >= line_i[2]:
-        return
+                 rec_time, rec_pos, rec_fc, rec_h, rec_up, rec_vp, rec_ap, rec_sup,
+                 cf, cb, ci, part_start, part_length, cpl_l, cpl_r, sep_inv, sep_g, sp_meta,
+                 sp_val):  # type: ignore[no-untyped-def]
+    """Steps k_begin + 1 .. k_end of every run (kernels.run_steps for one contact point).
+
+    Run s = blockIdx.x * blockDim.x + threadIdx.x; blockDim.y threads (lanes) per run. One
+    lane: the plain sweeps. CHAINS lanes: lane j sweeps part j of the partitioned factor
+    (pantocat.fem.partitioned: cf, cb, ci the parts' scaled factors, cpl_l / cpl_r the
+    separators' couplings, sep_inv the separator system's inverse, sp_meta / sp_val the spikes
+    on common windows), lane 0 the separator system; the mass product and the update are split
+    over the lanes by rows; the contact and dropper active set is lane 0's.
+    """
+    s = cuda.blockIdx.x * cuda.blockDim.x + cuda.threadIdx.x
+    lane = cuda.threadIdx.y
+    lanes = cuda.blockDim.y
+    run_ok = s < line_i[2]
     n = u.shape[0]
-    n_p = up.shape[0]
+    row_lo = lane * n // lanes
+    row_hi = (lane + 1) * n // lanes
     n_d = mw_dof.shape[0]
-    n_w = point_dofs.shape[1]
     kd = fwd.shape[1] - 1
     width = mrows.shape[1]
     a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
@@ -427,30 +508,31 @@ def _step_kernel(k_begin, k_end, coef, line_f, line_i, node_x, cw_dof, cw_static
     y_a = beta1 * ck * a5
     p_over_q = p / q
     inv_q = 1.0 / q
-    ref_h, speed, start, offset0 = line_f[0], line_f[1], line_f[2], line_f[3]
-    kc, tol, ratio = line_f[4], line_f[5], line_f[6]
+    speed, start = line_f[1], line_f[2]
     record_every = line_i[0]
-    slack_modelled = line_i[1] == 1
-    viscous = 1.0 + ck * a1
-    shape = cuda.local.array(4, np.float64)
-    dofs = cuda.local.array(4, np.int64)
 
-    for i in range(n):  # z of the first step (kernels._predictor_term)
-        yi = y_u * u[i, s] + y_v * v[i, s] + y_a * a[i, s]
-        z[i, s] = x_u * u[i, s] + x_v * v[i, s] + x_a * a[i, s] - p_over_q * yi
+    if run_ok:
+        for i in range(row_lo, row_hi):  # z of the first step (kernels._predictor_term)
+            yi = y_u * u[i, s] + y_v * v[i, s] + y_a * a[i, s]
+            z[i, s] = x_u * u[i, s] + x_v * v[i, s] + x_a * a[i, s] - p_over_q * yi
+    if lanes > 1:  # one lane per run: no thread waits for another
+        cuda.syncthreads()
 
     for k in range(k_begin + 1, k_end + 1):
         t = k * dt
         x_ref = start + speed * t
         # ---- free motion of the catenary: rhs = S⁻¹ (M z - alpha F[n]) (SIA eq 21)
-        for i in range(n):
-            acc = 0.0
-            for kk in range(width):
-                j = i + kk - kd
-                if 0 <= j < n:
-                    acc += mrows[i, kk, s] * z[j, s]
-            rhs[i, s] = acc
-        if alpha != 0.0:
+        if run_ok:
+            for i in range(row_lo, row_hi):
+                acc = 0.0
+                for kk in range(width):
+                    j = i + kk - kd
+                    if 0 <= j < n:
+                        acc += mrows[i, kk, s] * z[j, s]
+                rhs[i, s] = acc
+        if lanes > 1:  # one lane per run: no thread waits for another
+            cuda.syncthreads()
+        if run_ok and lane == 0 and alpha != 0.0:
             f_prev = fc[s]
             if f_prev != 0.0:
                 e_prev = contact_element[s]
@@ -465,230 +547,288 @@ def _step_kernel(k_begin, k_end, coef, line_f, line_i, node_x, cw_dof, cw_static
                         rhs[mw_dof[d], s] -= alpha * c_d
                     if cwd_dof[d] >= 0:
                         rhs[cwd_dof[d], s] += alpha * c_d
-        if kd == 5 and n > 10:
-            _solve_kd5(fwd, bwd, inv, rhs, s)
-        else:
-            _solve(fwd, bwd, inv, rhs, s)
-        # ---- free motion of the pantograph
-        for i in range(n_p):
-            acc = beta1 * p_force[i, s] - alpha * p_force[i, s]
-            for j in range(n_p):
-                dterm = a1 * up[j, s] + a4 * vp[j, s] + a5 * ap[j, s]
-                acc += p_mass[i, j] * (a0 * up[j, s] + a2 * vp[j, s] + a3 * ap[j, s])
-                acc += beta1 * p_damp[i, j] * dterm
-                acc += alpha * (p_damp[i, j] * vp[j, s] + p_stiff[i, j] * up[j, s])
-            rhs_p[i, s] = acc
-        if alpha != 0.0:
-            for j in range(n_w):
-                dof = point_dofs[0, j]
-                if dof >= 0:
-                    rhs_p[dof, s] += alpha * fc[s] * point_w[j]
-        for i in range(n_p):
-            acc = 0.0
-            for j in range(n_p):
-                acc += p_sinv[i, j] * rhs_p[j, s]
-            up_free[i, s] = acc
-        # ---- contact geometry and the gap of the free motions (SIA eq 14)
-        x = x_ref + offset0
-        e = _element_of(node_x, x, contact_element[s])
-        contact_element[s] = e
-        length = node_x[e + 1] - node_x[e]
-        _hermite((x - node_x[e]) / length, length, shape)
-        dofs[0] = cw_dof[e, 0]
-        dofs[1] = cw_dof[e, 1]
-        dofs[2] = cw_dof[e + 1, 0]
-        dofs[3] = cw_dof[e + 1, 1]
-        z0 = (shape[0] * cw_static[e, 0, s] + shape[1] * cw_static[e, 1, s]
-              + shape[2] * cw_static[e + 1, 0, s] + shape[3] * cw_static[e + 1, 1, s])
-        cw_free = 0.0
-        for j in range(4):
-            dof = dofs[j]
-            if dof >= 0:
-                cw_free += shape[j] * ((y_u * u[dof, s] + y_v * v[dof, s] + y_a * a[dof, s])
-                                       * inv_q + rhs[dof, s])
-        up_point = 0.0
-        for j in range(n_w):
-            dof = point_dofs[0, j]
-            if dof >= 0:
-                up_point += point_w[j] * up_free[dof, s]
-        gap_free = ref_h + up_point - z0 - cw_free
-        if e != cached_element[s]:  # influence columns of the element's nodes
-            left = _node_slot(fwd, bwd, inv, cw_dof, tol, node_cols, node_win, node_of_slot,
-                              e, e + 1, counters, s)
-            right = _node_slot(fwd, bwd, inv, cw_dof, tol, node_cols, node_win, node_of_slot,
-                               e + 1, e, counters, s)
-            slot_lr[0, s] = left
-            slot_lr[1, s] = right
-            cached_element[s] = e
-            lo_c = n
-            hi_c = 0
-            for m in range(4):
-                sl = slot_lr[m // 2, s]
-                lo_c = min(lo_c, node_win[sl, m % 2, 0, s])
-                hi_c = max(hi_c, node_win[sl, m % 2, 1, s])
-            win[0, s] = lo_c
-            win[1, s] = hi_c
-        # ---- couplings: compliance of the point [m/N], droppers' stretch per unit force
-        h = 0.0
-        for j in range(n_w):
-            dj = point_dofs[0, j]
-            if dj < 0:
-                continue
-            for m in range(n_w):
-                dm = point_dofs[0, m]
-                if dm >= 0:
-                    h += point_w[j] * point_w[m] * p_sinv[dj, dm]
-        for j in range(4):
-            if dofs[j] < 0:
-                continue
-            for m in range(4):
-                h += shape[j] * shape[m] * _col_at(node_cols, node_win, slot_lr[m // 2, s],
-                                                   m % 2, dofs[j], s)
-        if slack_modelled:
-            for d in range(n_d):
-                mw, cw = mw_dof[d], cwd_dof[d]
-                um = 0.0
-                uc = 0.0
-                history = 0.0
-                if mw >= 0:
-                    um = (y_u * u[mw, s] + y_v * v[mw, s] + y_a * a[mw, s]) * inv_q + rhs[mw, s]
-                    history += a1 * u[mw, s] + a4 * v[mw, s] + a5 * a[mw, s]
-                if cw >= 0:
-                    uc = (y_u * u[cw, s] + y_v * v[cw, s] + y_a * a[cw, s]) * inv_q + rhs[cw, s]
-                    history -= a1 * u[cw, s] + a4 * v[cw, s] + a5 * a[cw, s]
-                k_d = d_stiff[d, s]
-                t_corr[d, s] = d_pre[d, s] + k_d * viscous * (um - uc) - ck * k_d * history
-                low = min(mw if mw >= 0 else n, cw if cw >= 0 else n)
-                g = 0.0
-                if max(mw, cw) >= win[0, s] and low < win[1, s]:
-                    for m in range(4):
-                        sl = slot_lr[m // 2, s]
-                        g += shape[m] * (_col_at(node_cols, node_win, sl, m % 2, mw, s)
-                                         - _col_at(node_cols, node_win, sl, m % 2, cw, s))
-                g_wc[d, s] = g
-        # ---- active set of contact and slack droppers (SIA eq 22; kernels._active_set)
-        touching = contact_active[s]
-        iterations = 0
-        converged = False
-        n_act = 0
-        while iterations < MAX_ITERATIONS:
-            iterations += 1
-            n_act = 0
-            if slack_modelled:
-                for d in range(n_d):
-                    if slack[d, s] == 1:
-                        active[n_act, s] = d
-                        n_act += 1
-            m_sys = 1 + n_act
-            for r in range(m_sys):
-                for c in range(m_sys):
-                    sa[r, c, s] = 0.0
-                sb[r, s] = 0.0
-            if touching == 1:
-                sa[0, 0, s] = kc * beta1 * h + 1.0
-                sb[0, s] = kc * gap_free
-                for r in range(n_act):
-                    sa[0, 1 + r, s] = kc * beta1 * _point_on_dropper(
-                        shape, dofs, d_lo, d_len, d_ptr, d_val, active[r, s], s)
+        if run_ok and lane == 0 and lanes == 1:
+            if kd == 5 and n > 10:
+                _solve_kd5(fwd, bwd, inv, rhs, s)
             else:
-                sa[0, 0, s] = 1.0
-            for r in range(n_act):
-                d = active[r, s]
-                scale = (1.0 - ratio) * d_stiff[d, s] * viscous * beta1
-                sa[1 + r, 0, s] = -scale * g_wc[d, s]
-                for c in range(n_act):
-                    sa[1 + r, 1 + c, s] = -scale * _dropper_on_dropper(
-                        d_lo, d_len, d_ptr, d_val, active[c, s], mw_dof[d], cwd_dof[d], s)
-                sa[1 + r, 1 + r, s] += 1.0
-                sb[1 + r, s] = (1.0 - ratio) * t_corr[d, s]
-            _solve_small(sa, sb, m_sys, s)
-            changed = False
-            if touching == 1:
-                if sb[0, s] <= 0.0:
-                    touching = 0
-                    changed = True
-            else:
-                gap = gap_free - beta1 * h * sb[0, s]
-                for r in range(n_act):
-                    gap -= beta1 * sb[1 + r, s] * _point_on_dropper(
-                        shape, dofs, d_lo, d_len, d_ptr, d_val, active[r, s], s)
-                if gap > 0.0:
-                    touching = 1
-                    changed = True
-            if slack_modelled:
-                for d in range(n_d):
-                    kv = d_stiff[d, s] * viscous
-                    tension = t_corr[d, s] + kv * beta1 * sb[0, s] * g_wc[d, s]
-                    for r in range(n_act):
-                        gw = _dropper_on_dropper(d_lo, d_len, d_ptr, d_val, active[r, s],
-                                                 mw_dof[d], cwd_dof[d], s)
-                        if gw != 0.0:
-                            tension += kv * beta1 * sb[1 + r, s] * gw
-                    now_slack = 1 if tension < 0.0 else 0
-                    if now_slack != slack[d, s]:
-                        slack[d, s] = now_slack
-                        changed = True
-            if not changed:
-                converged = True
-                break
-        f = sb[0, s] if touching == 1 else 0.0
-        fc[s] = f
-        counters[C_ITER, s] += iterations
-        if iterations > counters[C_MAX_ITER, s]:
-            counters[C_MAX_ITER, s] = iterations
-        if not converged:
-            counters[C_NONCONV, s] += 1
-        if not f > 0.0:
-            counters[C_LOSS, s] += 1
-        # ---- update: u[n+1] = u_free + (1 + alpha) sum_i f_i S⁻¹ b_i, Newmark (SIA eq 21)
-        if f != 0.0:
-            for m in range(4):
-                if dofs[m] < 0:
-                    continue
-                sl = slot_lr[m // 2, s]
-                cmp = m % 2
-                w = beta1 * f * shape[m]
-                for i in range(node_win[sl, cmp, 0, s], node_win[sl, cmp, 1, s]):
-                    rhs[i, s] += w * node_cols[sl, cmp, i, s]
-        for d in range(n_d):
-            slack_force[d, s] = 0.0
-        for r in range(n_act):
-            d = active[r, s]
-            c_d = sb[1 + r, s]
-            slack_force[d, s] = c_d
-            lo = d_lo[d]
-            ptr0 = d_ptr[d]
-            for i in range(d_len[d]):
-                rhs[lo + i, s] += beta1 * c_d * d_val[ptr0 + i, s]
-        for i in range(n):
-            u_old, v_old, a_old = u[i, s], v[i, s], a[i, s]
-            u_new = (y_u * u_old + y_v * v_old + y_a * a_old) * inv_q + rhs[i, s]
-            a_new = a0 * (u_new - u_old) - a2 * v_old - a3 * a_old
-            v_new = v_old + dt * ((1.0 - gamma) * a_old + gamma * a_new)
-            u[i, s] = u_new
-            v[i, s] = v_new
-            a[i, s] = a_new
-            yi = y_u * u_new + y_v * v_new + y_a * a_new
-            z[i, s] = x_u * u_new + x_v * v_new + x_a * a_new - p_over_q * yi
-        for i in range(n_p):
-            up_new = up_free[i, s]
-            if f != 0.0:
-                for j in range(n_w):
-                    dof = point_dofs[0, j]
-                    if dof >= 0:
-                        up_new -= beta1 * f * point_w[j] * p_sinv[i, dof]
-            ap_new = a0 * (up_new - up[i, s]) - a2 * vp[i, s] - a3 * ap[i, s]
-            vp[i, s] += dt * ((1.0 - gamma) * ap[i, s] + gamma * ap_new)
-            ap[i, s] = ap_new
-            up[i, s] = up_new
-        contact_active[s] = 1 if (touching == 1 and f > 0.0) else 0
-        for j in range(4):
-            prev_shape[j, s] = shape[j]
-        counters[C_STEPS, s] += 1
-        if k % record_every == 0:
+                _solve(fwd, bwd, inv, rhs, s)
+        if lanes > 1:  # one lane per run: no thread waits for another
+            cuda.syncthreads()
+        if lanes > 1:  # the partitioned solve: a chain per lane, then the separators
+            if run_ok:
+                _chain_sweep(cf, cb, ci, rhs, part_start[lane], part_length[lane], s)
+            cuda.syncthreads()
+            if run_ok and lane == 0:
+                _separators(part_start, part_length, cpl_l, cpl_r, sep_inv, sep_g, rhs, s)
+            cuda.syncthreads()
+            if run_ok:
+                _spikes(part_start, part_length, sp_meta, sp_val, rhs, lane, kd, s)
+            cuda.syncthreads()
+        if run_ok and lane == 0:
+            _serial_phase(k, x_ref, coef, line_f, line_i, node_x, cw_dof, cw_static,
+                          point_dofs, point_w, p_mass, p_damp, p_stiff, p_sinv, p_force,
+                          fwd, bwd, inv, mw_dof, cwd_dof, d_stiff, d_pre, d_lo, d_len, d_ptr,
+                          d_val, u, v, a, rhs, up, vp, ap, rhs_p, up_free, slack, slack_force,
+                          fc, contact_active, contact_element, prev_shape, cached_element,
+                          slot_lr, win, node_cols, node_win, node_of_slot, t_corr, g_wc, active,
+                          sa, sb, counters)
+        if lanes > 1:  # one lane per run: no thread waits for another
+            cuda.syncthreads()
+        if run_ok:  # Newmark's update of the catenary, fused with z of the next step
+            for i in range(row_lo, row_hi):
+                u_old, v_old, a_old = u[i, s], v[i, s], a[i, s]
+                u_new = (y_u * u_old + y_v * v_old + y_a * a_old) * inv_q + rhs[i, s]
+                a_new = a0 * (u_new - u_old) - a2 * v_old - a3 * a_old
+                v_new = v_old + dt * ((1.0 - gamma) * a_old + gamma * a_new)
+                u[i, s] = u_new
+                v[i, s] = v_new
+                a[i, s] = a_new
+                yi = y_u * u_new + y_v * v_new + y_a * a_new
+                z[i, s] = x_u * u_new + x_v * v_new + x_a * a_new - p_over_q * yi
+        if lanes > 1:  # one lane per run: no thread waits for another
+            cuda.syncthreads()
+        if run_ok and lane == 0 and k % record_every == 0:
             _record(line_f, node_x, cw_dof, cw_static, support_dof, u, up, vp, ap, fc,
                     contact_element, t, k // record_every, rec_time, rec_pos, rec_fc, rec_h,
                     rec_up, rec_vp, rec_ap, rec_sup, s)
+
+
+@cuda.jit(device=True)
+def _serial_phase(k, x_ref, coef, line_f, line_i, node_x, cw_dof, cw_static,
+                  point_dofs, point_w, p_mass, p_damp, p_stiff, p_sinv, p_force,
+                  fwd, bwd, inv, mw_dof, cwd_dof, d_stiff, d_pre, d_lo, d_len, d_ptr,
+                  d_val, u, v, a, rhs, up, vp, ap, rhs_p, up_free, slack, slack_force,
+                  fc, contact_active, contact_element, prev_shape, cached_element,
+                  slot_lr, win, node_cols, node_win, node_of_slot, t_corr, g_wc, active,
+                  sa, sb, counters):  # type: ignore[no-untyped-def]
+    """One run's step between the catenary's free motion (in rhs) and its update: the
+    pantograph's free motion, the contact geometry and gap, the influence columns, the
+    couplings, the active set, the correction of rhs by the contact and slack forces, and the
+    pantograph's update (one lane; kernels.run_steps's middle stages)."""
+    s = cuda.blockIdx.x * cuda.blockDim.x + cuda.threadIdx.x
+    n = u.shape[0]
+    n_p = up.shape[0]
+    n_d = mw_dof.shape[0]
+    n_w = point_dofs.shape[1]
+    a0, a1, a2, a3, a4, a5 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5]
+    alpha, ck, q, dt, gamma = coef[6], coef[8], coef[10], coef[11], coef[12]
+    beta1 = 1.0 + alpha
+    y_u = beta1 * ck * a1 + alpha
+    y_v = beta1 * ck * a4 + alpha * ck
+    y_a = beta1 * ck * a5
+    inv_q = 1.0 / q
+    ref_h, offset0 = line_f[0], line_f[3]
+    kc, tol, ratio = line_f[4], line_f[5], line_f[6]
+    slack_modelled = line_i[1] == 1
+    viscous = 1.0 + ck * a1
+    shape = cuda.local.array(4, np.float64)
+    dofs = cuda.local.array(4, np.int64)
+    # ---- free motion of the pantograph
+    for i in range(n_p):
+        acc = beta1 * p_force[i, s] - alpha * p_force[i, s]
+        for j in range(n_p):
+            dterm = a1 * up[j, s] + a4 * vp[j, s] + a5 * ap[j, s]
+            acc += p_mass[i, j] * (a0 * up[j, s] + a2 * vp[j, s] + a3 * ap[j, s])
+            acc += beta1 * p_damp[i, j] * dterm
+            acc += alpha * (p_damp[i, j] * vp[j, s] + p_stiff[i, j] * up[j, s])
+        rhs_p[i, s] = acc
+    if alpha != 0.0:
+        for j in range(n_w):
+            dof = point_dofs[0, j]
+            if dof >= 0:
+                rhs_p[dof, s] += alpha * fc[s] * point_w[j]
+    for i in range(n_p):
+        acc = 0.0
+        for j in range(n_p):
+            acc += p_sinv[i, j] * rhs_p[j, s]
+        up_free[i, s] = acc
+    # ---- contact geometry and the gap of the free motions (SIA eq 14)
+    x = x_ref + offset0
+    e = _element_of(node_x, x, contact_element[s])
+    contact_element[s] = e
+    length = node_x[e + 1] - node_x[e]
+    _hermite((x - node_x[e]) / length, length, shape)
+    dofs[0] = cw_dof[e, 0]
+    dofs[1] = cw_dof[e, 1]
+    dofs[2] = cw_dof[e + 1, 0]
+    dofs[3] = cw_dof[e + 1, 1]
+    z0 = (shape[0] * cw_static[e, 0, s] + shape[1] * cw_static[e, 1, s]
+          + shape[2] * cw_static[e + 1, 0, s] + shape[3] * cw_static[e + 1, 1, s])
+    cw_free = 0.0
+    for j in range(4):
+        dof = dofs[j]
+        if dof >= 0:
+            cw_free += shape[j] * ((y_u * u[dof, s] + y_v * v[dof, s] + y_a * a[dof, s])
+                                   * inv_q + rhs[dof, s])
+    up_point = 0.0
+    for j in range(n_w):
+        dof = point_dofs[0, j]
+        if dof >= 0:
+            up_point += point_w[j] * up_free[dof, s]
+    gap_free = ref_h + up_point - z0 - cw_free
+    if e != cached_element[s]:  # influence columns of the element's nodes
+        left = _node_slot(fwd, bwd, inv, cw_dof, tol, node_cols, node_win, node_of_slot,
+                          e, e + 1, counters, s)
+        right = _node_slot(fwd, bwd, inv, cw_dof, tol, node_cols, node_win, node_of_slot,
+                           e + 1, e, counters, s)
+        slot_lr[0, s] = left
+        slot_lr[1, s] = right
+        cached_element[s] = e
+        lo_c = n
+        hi_c = 0
+        for m in range(4):
+            sl = slot_lr[m // 2, s]
+            lo_c = min(lo_c, node_win[sl, m % 2, 0, s])
+            hi_c = max(hi_c, node_win[sl, m % 2, 1, s])
+        win[0, s] = lo_c
+        win[1, s] = hi_c
+    # ---- couplings: compliance of the point [m/N], droppers' stretch per unit force
+    h = 0.0
+    for j in range(n_w):
+        dj = point_dofs[0, j]
+        if dj < 0:
+            continue
+        for m in range(n_w):
+            dm = point_dofs[0, m]
+            if dm >= 0:
+                h += point_w[j] * point_w[m] * p_sinv[dj, dm]
+    for j in range(4):
+        if dofs[j] < 0:
+            continue
+        for m in range(4):
+            h += shape[j] * shape[m] * _col_at(node_cols, node_win, slot_lr[m // 2, s],
+                                               m % 2, dofs[j], s)
+    if slack_modelled:
+        for d in range(n_d):
+            mw, cw = mw_dof[d], cwd_dof[d]
+            um = 0.0
+            uc = 0.0
+            history = 0.0
+            if mw >= 0:
+                um = (y_u * u[mw, s] + y_v * v[mw, s] + y_a * a[mw, s]) * inv_q + rhs[mw, s]
+                history += a1 * u[mw, s] + a4 * v[mw, s] + a5 * a[mw, s]
+            if cw >= 0:
+                uc = (y_u * u[cw, s] + y_v * v[cw, s] + y_a * a[cw, s]) * inv_q + rhs[cw, s]
+                history -= a1 * u[cw, s] + a4 * v[cw, s] + a5 * a[cw, s]
+            k_d = d_stiff[d, s]
+            t_corr[d, s] = d_pre[d, s] + k_d * viscous * (um - uc) - ck * k_d * history
+            low = min(mw if mw >= 0 else n, cw if cw >= 0 else n)
+            g = 0.0
+            if max(mw, cw) >= win[0, s] and low < win[1, s]:
+                for m in range(4):
+                    sl = slot_lr[m // 2, s]
+                    g += shape[m] * (_col_at(node_cols, node_win, sl, m % 2, mw, s)
+                                     - _col_at(node_cols, node_win, sl, m % 2, cw, s))
+            g_wc[d, s] = g
+    # ---- active set of contact and slack droppers (SIA eq 22; kernels._active_set)
+    touching = contact_active[s]
+    iterations = 0
+    converged = False
+    n_act = 0
+    while iterations < MAX_ITERATIONS:
+        iterations += 1
+        n_act = 0
+        if slack_modelled:
+            for d in range(n_d):
+                if slack[d, s] == 1:
+                    active[n_act, s] = d
+                    n_act += 1
+        m_sys = 1 + n_act
+        for r in range(m_sys):
+            for c in range(m_sys):
+                sa[r, c, s] = 0.0
+            sb[r, s] = 0.0
+        if touching == 1:
+            sa[0, 0, s] = kc * beta1 * h + 1.0
+            sb[0, s] = kc * gap_free
+            for r in range(n_act):
+                sa[0, 1 + r, s] = kc * beta1 * _point_on_dropper(
+                    shape, dofs, d_lo, d_len, d_ptr, d_val, active[r, s], s)
+        else:
+            sa[0, 0, s] = 1.0
+        for r in range(n_act):
+            d = active[r, s]
+            scale = (1.0 - ratio) * d_stiff[d, s] * viscous * beta1
+            sa[1 + r, 0, s] = -scale * g_wc[d, s]
+            for c in range(n_act):
+                sa[1 + r, 1 + c, s] = -scale * _dropper_on_dropper(
+                    d_lo, d_len, d_ptr, d_val, active[c, s], mw_dof[d], cwd_dof[d], s)
+            sa[1 + r, 1 + r, s] += 1.0
+            sb[1 + r, s] = (1.0 - ratio) * t_corr[d, s]
+        _solve_small(sa, sb, m_sys, s)
+        changed = False
+        if touching == 1:
+            if sb[0, s] <= 0.0:
+                touching = 0
+                changed = True
+        else:
+            gap = gap_free - beta1 * h * sb[0, s]
+            for r in range(n_act):
+                gap -= beta1 * sb[1 + r, s] * _point_on_dropper(
+                    shape, dofs, d_lo, d_len, d_ptr, d_val, active[r, s], s)
+            if gap > 0.0:
+                touching = 1
+                changed = True
+        if slack_modelled:
+            for d in range(n_d):
+                kv = d_stiff[d, s] * viscous
+                tension = t_corr[d, s] + kv * beta1 * sb[0, s] * g_wc[d, s]
+                for r in range(n_act):
+                    gw = _dropper_on_dropper(d_lo, d_len, d_ptr, d_val, active[r, s],
+                                             mw_dof[d], cwd_dof[d], s)
+                    if gw != 0.0:
+                        tension += kv * beta1 * sb[1 + r, s] * gw
+                now_slack = 1 if tension < 0.0 else 0
+                if now_slack != slack[d, s]:
+                    slack[d, s] = now_slack
+                    changed = True
+        if not changed:
+            converged = True
+            break
+    f = sb[0, s] if touching == 1 else 0.0
+    fc[s] = f
+    counters[C_ITER, s] += iterations
+    if iterations > counters[C_MAX_ITER, s]:
+        counters[C_MAX_ITER, s] = iterations
+    if not converged:
+        counters[C_NONCONV, s] += 1
+    if not f > 0.0:
+        counters[C_LOSS, s] += 1
+    # ---- update: u[n+1] = u_free + (1 + alpha) sum_i f_i S⁻¹ b_i, Newmark (SIA eq 21)
+    if f != 0.0:
+        for m in range(4):
+            if dofs[m] < 0:
+                continue
+            sl = slot_lr[m // 2, s]
+            cmp = m % 2
+            w = beta1 * f * shape[m]
+            for i in range(node_win[sl, cmp, 0, s], node_win[sl, cmp, 1, s]):
+                rhs[i, s] += w * node_cols[sl, cmp, i, s]
+    for d in range(n_d):
+        slack_force[d, s] = 0.0
+    for r in range(n_act):
+        d = active[r, s]
+        c_d = sb[1 + r, s]
+        slack_force[d, s] = c_d
+        lo = d_lo[d]
+        ptr0 = d_ptr[d]
+        for i in range(d_len[d]):
+            rhs[lo + i, s] += beta1 * c_d * d_val[ptr0 + i, s]
+    for i in range(n_p):
+        up_new = up_free[i, s]
+        if f != 0.0:
+            for j in range(n_w):
+                dof = point_dofs[0, j]
+                if dof >= 0:
+                    up_new -= beta1 * f * point_w[j] * p_sinv[i, dof]
+        ap_new = a0 * (up_new - up[i, s]) - a2 * vp[i, s] - a3 * ap[i, s]
+        vp[i, s] += dt * ((1.0 - gamma) * ap[i, s] + gamma * ap_new)
+        ap[i, s] = ap_new
+        up[i, s] = up_new
+    contact_active[s] = 1 if (touching == 1 and f > 0.0) else 0
+    for j in range(4):
+        prev_shape[j, s] = shape[j]
+    counters[C_STEPS, s] += 1
 
 
 # --------------------------------------------------------------------------------------------
@@ -735,6 +875,54 @@ def _dropper_windows(runs: Sequence[PreparedRun]
     return lo.astype(np.int64), length.astype(np.int64), ptr[:-1].copy(), values
 
 
+def _partition_arrays(runs: Sequence[PreparedRun], chains: bool = True
+                      ) -> tuple[int, list[NDArray[Any]]]:
+    """The lanes per run (CHAINS when every run has the same partition of its factor, else 1)
+    and the kernel's partition arrays: the parts' scaled factors, part starts and lengths,
+    couplings, separator inverses, the separator scratch, the spikes on common windows (the
+    longest window of each spike over the runs, zero-padded away from the separator) and
+    their offsets. Placeholders of the right ranks with one lane."""
+    ops = [r.operator for r in runs]
+    first = ops[0]
+    kd = first.forward.shape[1] - 1
+    n_runs = len(runs)
+    same = chains and all(op.part_start.size == CHAINS for op in ops) and all(
+        np.array_equal(op.part_start, first.part_start)
+        and np.array_equal(op.part_length, first.part_length) for op in ops)
+    if not same:
+        one_i = np.zeros(1, dtype=np.int64)
+        return 1, [np.zeros((1, kd + 1, 1)), np.zeros((1, kd + 1, 1)), np.zeros((1, 1)), one_i,
+                   one_i.copy(), np.zeros((1, kd, kd, 1)), np.zeros((1, kd, kd, 1)),
+                   np.zeros((1, 1, 1)), np.zeros((1, 1)), np.zeros((1, 4), dtype=np.int64),
+                   np.zeros((1, 1))]
+    n_parts = CHAINS
+    meta = np.array([op.spike_meta for op in ops])  # (runs, P, 4)
+    rows_left = meta[:, :, 1].max(axis=0)
+    rows_right = meta[:, :, 3].max(axis=0)
+    common = np.zeros((n_parts, 4), dtype=np.int64)
+    offset = 0
+    for j in range(n_parts):
+        common[j, 0], common[j, 1] = offset, rows_left[j]
+        offset += rows_left[j] * kd
+        common[j, 2], common[j, 3] = offset, rows_right[j]
+        offset += rows_right[j] * kd
+    values = np.zeros((max(offset, 1), n_runs))
+    for s_, op in enumerate(ops):
+        for j in range(n_parts):
+            ptr, rows = op.spike_meta[j, 0], op.spike_meta[j, 1]
+            values[common[j, 0]:common[j, 0] + rows * kd, s_] = op.spike_values[ptr:ptr + rows * kd]
+            ptr, rows = op.spike_meta[j, 2], op.spike_meta[j, 3]
+            at = common[j, 2] + (rows_right[j] - rows) * kd  # aligned at the part's last row
+            values[at:at + rows * kd, s_] = op.spike_values[ptr:ptr + rows * kd]
+    n_sep = first.separator_inverse.shape[0]
+    return CHAINS, [
+        _stack([op.chain_forward for op in ops]), _stack([op.chain_backward for op in ops]),
+        _stack([op.chain_inv_diag for op in ops]),
+        np.ascontiguousarray(first.part_start), np.ascontiguousarray(first.part_length),
+        _stack([op.coupling_left for op in ops]), _stack([op.coupling_right for op in ops]),
+        _stack([op.separator_inverse for op in ops]), np.zeros((n_sep, n_runs)), common, values]
+
+
 def bytes_per_run(run: PreparedRun) -> int:
     """Device memory [bytes] one run of a batch needs (factor, vectors, columns, recorder)."""
     n = run.system.n_dofs
@@ -757,6 +945,10 @@ class GpuEnsemble:
     ----------
     max_batch
         The most runs stepped together (further limited by the device's free memory).
+    chains
+        Step each run with :data:`~pantocat.fem.partitioned.CHAINS` threads (one per part of
+        its partitioned factor) where the factor is partitioned (the CPU path's partition);
+        False: one thread per run.
 
     Raises
     ------
@@ -766,13 +958,16 @@ class GpuEnsemble:
 
     name = "gpu"
 
-    def __init__(self, max_batch: int = MAX_BATCH) -> None:
+    def __init__(self, max_batch: int = MAX_BATCH, chains: bool = True) -> None:
         check_device()
         self.max_batch = max(1, int(max_batch))
+        self.chains = bool(chains)
         self.stepping_s = 0.0
         """Wall time of the stepping kernels so far [s] (the benchmark's)."""
         self.batches = 0
         """Batches stepped so far."""
+        self.lanes = 0
+        """Threads per run of the last batch (1, or CHAINS with the partitioned factor)."""
 
     def check(self, case: Case) -> None:
         """Refuse a case outside the backend's scope (:func:`check_case`)."""
@@ -899,9 +1094,14 @@ class GpuEnsemble:
         rec = [zeros((n_rec,)), zeros((n_rec,)), zeros((n_rec, n_runs)), zeros((n_rec, n_runs)),
                zeros((n_rec, n_p, n_runs)), zeros((n_rec, n_p, n_runs)),
                zeros((n_rec, n_p, n_runs)), zeros((n_rec, n_s, n_runs))]
+        lanes, partition = _partition_arrays(runs, self.chains)
+        self.lanes = lanes
+        partition_d = [cuda.to_device(x) for x in partition]
         # the simulator runs one Python thread per CUDA thread: no idle ones there
         threads = min(THREADS_PER_BLOCK, n_runs) if simulator_enabled() else THREADS_PER_BLOCK
         blocks = (n_runs + threads - 1) // threads
+        per_block = max(1, min(threads, THREADS_PER_BLOCK // lanes))  # runs of a 2-D block
+        step_blocks = (n_runs + per_block - 1) // per_block
         _record_kernel[blocks, threads](
             line_f_d, line_i_d, node_x_d, cw_dof_d, cw_static_d, support_d, dev["u"], dev["up"],
             dev["vp"], dev["ap"], dev["fc"], dev["contact_element"], *rec)
@@ -911,13 +1111,13 @@ class GpuEnsemble:
         k = 0
         while k < first.n_steps:
             k_next = min(first.n_steps, k + CHUNK_STEPS)
-            _step_kernel[blocks, threads](
+            _step_kernel[step_blocks, (per_block, lanes)](
                 k, k_next, coef_d, line_f_d, line_i_d, node_x_d, cw_dof_d, cw_static_d,
                 support_d, *panto_d, *op_d, *drop_d,
                 dev["u"], dev["v"], dev["a"], work[0], work[1], dev["up"], dev["vp"],
                 dev["ap"], work[2], work[3], dev["slack"], dev["slack_force"], dev["fc"],
                 dev["contact_active"], dev["contact_element"], dev["prev_shape"],
-                *cache, *small, counters, *rec)
+                *cache, *small, counters, *rec, *partition_d)
             cuda.synchronize()
             k = k_next
             fc_now = dev["fc"].copy_to_host()
