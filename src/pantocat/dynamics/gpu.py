@@ -8,11 +8,16 @@ The scheme is the CPU loop's (:func:`pantocat.dynamics._kernels.run_steps`): imp
 in float64 on the constant banded factor of S = p M + q K, the catenary's free motion by one
 forward and one backward sweep per step, penalty contact (SIA eq 14) and dropper slackening
 (SIA eq 15-16) solved inside the step by the bilinear split (SIA eq 21-22) with a fixed-point
-active set on a small dense system built from influence columns. One CUDA thread steps one run;
-all runs of a batch advance step by step in lockstep (same mesh, band, droppers, pantograph,
-speed and time step: the same instruction stream), so a warp executes one instruction for 32
-runs. Every per-run array is stored run-fastest (``[..., n_runs]``): the 32 threads of a warp
-read 32 consecutive doubles for each entry of the vectors and of the factor.
+active set on a small dense system built from influence columns. All runs of a batch advance
+step by step in lockstep (same mesh, band, droppers, pantograph, speed and time step: the same
+instruction stream). Each run has :data:`~pantocat.fem.partitioned.CHAINS` threads (lanes)
+where its factor is partitioned (the CPU path's Schur-separator partition,
+:mod:`pantocat.fem.partitioned`): lane j sweeps part j, lane 0 solves the small separator
+system, the mass product and the update are split over the lanes by rows, and the contact and
+dropper active set (a short serial stage) is lane 0's; a block holds 32 runs x 4 lanes, and a
+warp is 32 runs of one lane. Smaller factors (and ``chains=False``) get one thread per run.
+Every per-run array is stored run-fastest (``[..., n_runs]``): the 32 threads of a warp read 32
+consecutive doubles for each entry of the vectors and of the factor.
 
 Why every run has its own factor: the runs of an installation campaign (SIA §2.3.1.3) are
 built with other dropper lengths, and a dropper's lumped mass follows its length, so M (and S)
@@ -50,7 +55,11 @@ from pantocat.fem.partitioned import CHAINS
 from pantocat.model.case import Case
 
 THREADS_PER_BLOCK = 64
-"""CUDA threads per block (two warps): one run per thread."""
+"""CUDA threads per block of one lane per run (two warps)."""
+
+RUNS_PER_CHAIN_BLOCK = 32
+"""Runs per block with a lane per chain: blocks of 32 x CHAINS threads, so that a warp is the
+same lane of 32 runs (the same part's rows: coalesced)."""
 
 CHUNK_STEPS = 500
 """Time steps per kernel launch (the CPU path's chunk): finiteness is checked between them."""
@@ -932,7 +941,9 @@ def bytes_per_run(run: PreparedRun) -> int:
     n_rec = run.n_steps // run.record_every + 1
     n_s = run.system.support_contact_dof.size
     n_nodes = run.line.node_x.size
-    doubles = (n * (2 * kd1 + 1 + 2 * kd1 - 1) + 5 * n + 4 * n + 2 * n_nodes
+    # factor and partitioned factor (forward, backward, 1 / diagonal), mass rows, 6 vectors,
+    # 4 node columns, wire heights, dropper columns, small system, pantograph, recorder
+    doubles = (2 * n * (2 * kd1 + 1) + n * (2 * kd1 - 1) + 6 * n + 4 * n + 2 * n_nodes
                + run.droppers.col_val.size * 2 + 6 * n_d + (n_d + 1) ** 2 + 8 * n_p
                + n_rec * (2 + 3 * n_p + n_s))
     return 8 * doubles
@@ -1100,7 +1111,7 @@ class GpuEnsemble:
         # the simulator runs one Python thread per CUDA thread: no idle ones there
         threads = min(THREADS_PER_BLOCK, n_runs) if simulator_enabled() else THREADS_PER_BLOCK
         blocks = (n_runs + threads - 1) // threads
-        per_block = max(1, min(threads, THREADS_PER_BLOCK // lanes))  # runs of a 2-D block
+        per_block = threads if lanes == 1 else min(threads, RUNS_PER_CHAIN_BLOCK)
         step_blocks = (n_runs + per_block - 1) // per_block
         _record_kernel[blocks, threads](
             line_f_d, line_i_d, node_x_d, cw_dof_d, cw_static_d, support_d, dev["u"], dev["up"],
