@@ -21,10 +21,10 @@ consecutive doubles for each entry of the vectors and of the factor.
 
 Why every run has its own factor: the runs of an installation campaign (SIA §2.3.1.3) are
 built with other dropper lengths, and a dropper's lumped mass follows its length, so M (and S)
-differ from run to run by about 1e-3 kg on the dropper nodes; K, the band structure and the
+differ from run to run on the dropper nodes; K, the band structure and the
 DOF numbering are the same. A shared factor would change the results by more than the CPU
 path's round-off; the factors are therefore stored run-fastest beside the vectors (the same
-coalesced read pattern, a few MB per run), which keeps the GPU path equal to the CPU path to
+coalesced read pattern; :func:`bytes_per_run`), which keeps the GPU path equal to the CPU path to
 round-off. Runs of a catenary that differ only by a contact-wire offset have equal factors; they
 are stored once per run all the same (simplicity over memory).
 
