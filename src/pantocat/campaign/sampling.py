@@ -20,6 +20,7 @@ import hashlib
 import time
 import traceback
 from collections import OrderedDict
+from collections.abc import Callable
 from typing import Any, Protocol
 
 import numpy as np
@@ -95,15 +96,39 @@ def simulate_inputs(inputs: SampleInputs, cache: SystemCache | None = None,
     (:func:`trim_inputs`) and its result is put back into the line's coordinates; without it,
     or where the cover cuts nothing, on the full line. The ``domain_*`` attributes say which.
     """
+    run, report = inputs_on_cover(inputs, cover)
+    return line_result(_run_inputs(run, cache), inputs, report, cover)
+
+
+def sample_cover(campaign: Campaign, base: Case, point: DesignPoint, inputs: SampleInputs
+                 ) -> DomainReport | None:
+    """The kept range a sample runs on: its design point's (:func:`point_domain`), or None
+    (the full line) where the sample's case asks for ``run.domain = "full"``."""
+    cover = point_domain(campaign, base, point)
+    return None if cover is None or inputs.case.run.domain == "full" else cover
+
+
+def inputs_on_cover(inputs: SampleInputs, cover: DomainReport | None
+                    ) -> tuple[SampleInputs, DomainReport | None]:
+    """The inputs to run: trimmed to ``cover``'s spans (:func:`trim_inputs`) with the sample's
+    own report on them (to put the result back, :func:`line_result`), or as given and None
+    where the cover is None or cuts nothing."""
     if cover is not None and cover.trimmed:
         report = domain_on(inputs.case, cover)
         if report.trimmed:
-            trimmed = trim_inputs(inputs, report)
-            result = shift_result(_run_inputs(trimmed, cache), report)
-            result.attrs["domain_case_toml"] = result.attrs["case_toml"]
-            result.attrs["case_toml"] = dump_case(inputs.case)
-            return result
-    result = _run_inputs(inputs, cache)
+            return trim_inputs(inputs, report), report
+    return inputs, None
+
+
+def line_result(result: xr.Dataset, inputs: SampleInputs, report: DomainReport | None,
+                cover: DomainReport | None) -> xr.Dataset:
+    """A sample's result in the line's coordinates, with the ``domain_*`` attributes: shifted
+    back by ``report`` (the run was trimmed) or marked as a full-line run."""
+    if report is not None:
+        result = shift_result(result, report)
+        result.attrs["domain_case_toml"] = result.attrs["case_toml"]
+        result.attrs["case_toml"] = dump_case(inputs.case)
+        return result
     result.attrs.update({"domain": "full", "domain_reason": (
         "the design point's runs cut nothing" if cover is not None else
         "run on the full line (run.domain = 'full' or a chained kind)")})
@@ -231,7 +256,9 @@ class RowFeatures(Protocol):
 
 def run_campaign_sample(campaign: Campaign, base: Case, point: DesignPoint, index: int,
                         state: NDArray[np.float64] | None = None,
-                        cache: SystemCache | None = None, features: RowFeatures | None = None
+                        cache: SystemCache | None = None, features: RowFeatures | None = None,
+                        inputs: SampleInputs | None = None,
+                        simulate: Callable[[SampleInputs], xr.Dataset] | None = None
                         ) -> tuple[dict[str, Any], dict[str, NDArray[np.float64]] | None,
                                    xr.Dataset | None]:
     """Simulate sample ``index`` (or the nominal run, :data:`NOMINAL`) of a design point.
@@ -240,6 +267,9 @@ def run_campaign_sample(campaign: Campaign, base: Case, point: DesignPoint, inde
     never raises for a failing sample (the row holds the error). ``state``: a chained kind's
     state before this sample (wear: the section lost per element [mm²]). ``features``: extra
     columns computed from the result (:class:`RowFeatures`); a failure there fails the sample.
+    ``inputs`` and ``simulate``: the hook of an ensemble backend
+    (:mod:`pantocat.campaign.ensemble`): the sample's inputs already drawn, and the function
+    giving their result (default: :func:`simulate_inputs`).
     """
     row: dict[str, Any] = {"design_point": point.name, "sample": index, "seed": campaign.seed,
                            "error": None}
@@ -248,11 +278,13 @@ def run_campaign_sample(campaign: Campaign, base: Case, point: DesignPoint, inde
     try:
         case = point_case(base, point)
         rng = None if index == NOMINAL else sample_rng(campaign, index)
-        inputs = campaign.irregularity.draw(
-            case, point, SampleContext(index, campaign.samples, rng, state))
-        cover = point_domain(campaign, base, point)
-        full = cover is None or inputs.case.run.domain == "full"
-        result = simulate_inputs(inputs, cache, None if full else cover)
+        if inputs is None:
+            inputs = campaign.irregularity.draw(
+                case, point, SampleContext(index, campaign.samples, rng, state))
+        if simulate is None:
+            result = simulate_inputs(inputs, cache, sample_cover(campaign, base, point, inputs))
+        else:
+            result = simulate(inputs)
         row.update(inputs.row)
         row.update(contact_force_statistics(result, inputs.case.statistics).to_dict())
         row.update(contact_displacement_statistics(result, inputs.case.statistics.section))
