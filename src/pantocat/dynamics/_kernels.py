@@ -214,6 +214,14 @@ class ContactLine(NamedTuple):
     moving_force: float  # [N] per contact point when moving_load, else 0
     column_tolerance: float  # [-] influence columns are cut below this fraction of their peak
     moving_load: bool  # a prescribed force moves along the wire instead of the pantographs
+    # Absorbing dashpots on a moving window's cut ends (pantocat.dynamics.window; empty
+    # elsewhere): DOF, impedance Z [N·s/m] and the windowed column S⁻¹ e of each (S includes
+    # the implicit dashpot's (1 + alpha) a1 Z on its diagonal); see _end_dashpots.
+    end_dof: NDArray[np.int64] = np.zeros(0, dtype=np.int64)
+    end_impedance: NDArray[np.float64] = np.zeros(0)
+    end_col_start: NDArray[np.int64] = np.zeros(0, dtype=np.int64)
+    end_col_ptr: NDArray[np.int64] = np.zeros(1, dtype=np.int64)
+    end_col_val: NDArray[np.float64] = np.zeros(0)
 
 
 class ContactPoints(NamedTuple):
@@ -1050,6 +1058,27 @@ def _linear_predictor(op: LinearOperator, line: ContactLine, sc: Scheme, z: NDAr
 
 
 @njit(cache=True, inline="always")
+def _end_dashpots(line: ContactLine, sc: Scheme, u: NDArray[np.float64],
+                  v: NDArray[np.float64], a: NDArray[np.float64],
+                  rhs: NDArray[np.float64]) -> None:
+    """Free motion's share of the implicit end dashpots of a moving window (none elsewhere).
+
+    A dashpot Z e eᵀ adds (1 + alpha) a1 Z to S (built in) and Z w to the right-hand side, w =
+    (1 + alpha)(a1 u + a4 v + a5 a) + alpha v of step n; the predictor's y / q = S⁻¹ S y / q
+    already carries (1 + alpha) a1 Z y / q of it, so rhs += Z (w - (1 + alpha) a1 y / q) S⁻¹ e.
+    """
+    for j in range(line.end_dof.size):
+        i = line.end_dof[j]
+        w = sc.beta1 * (sc.a1 * u[i] + sc.a4 * v[i] + sc.a5 * a[i]) + sc.alpha * v[i]
+        y = sc.y_u * u[i] + sc.y_v * v[i] + sc.y_a * a[i]
+        g = line.end_impedance[j] * (w - sc.beta1 * sc.a1 * y * sc.inv_q)
+        start = line.end_col_start[j]
+        ptr0 = line.end_col_ptr[j]
+        for m in range(line.end_col_ptr[j + 1] - ptr0):
+            rhs[start + m] += g * line.end_col_val[ptr0 + m]
+
+
+@njit(cache=True, inline="always")
 def _pantograph_predictor(panto: PantographOps, sc: Scheme, k: int, row_prev: int,
                           up: NDArray[np.float64], vp: NDArray[np.float64],
                           ap: NDArray[np.float64], fcs: NDArray[np.float64],
@@ -1524,6 +1553,7 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
         _linear_predictor(op, line, sc, z, rhs, point_wire, fcs, state.contact_element,
                           state.prev_shape, drop.mw_dof, drop.cw_dof, state.slack_force,
                           prev_dofs)
+        _end_dashpots(line, sc, u, v, a, rhs)  # moving window's cut ends (none elsewhere)
         _pantograph_predictor(panto, sc, k, row_prev, up, vp, ap, fcs, point_dofs, weights,
                               work.rhs_p, work.up_free)
         if _contact_geometry(line, sc, x_ref, row_now, points.offset, point_wire, point_dofs,

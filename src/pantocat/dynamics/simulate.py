@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from pantocat import __version__
 from pantocat.dynamics import _kernels as kernels
+from pantocat.dynamics import window as _window
 from pantocat.dynamics.conventions import add_static_geometry, apply_conventions
 from pantocat.dynamics.domain import shift_result, trim_case, trimmed_domain
 from pantocat.dynamics.feasibility import check_runnable
@@ -845,6 +846,8 @@ def simulate(case: Case, progress: Callable[[int, int], None] | None = None,
     True
     """
     domain_attrs: dict[str, object] = {}
+    if case.run.domain == "window" and moving_force is None:  # pantocat.dynamics.window
+        return _window.simulate_window(case, progress)
     if case.run.domain == "trimmed":
         report = trimmed_domain(case)
         try:

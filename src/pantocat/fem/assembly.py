@@ -274,12 +274,17 @@ def component_present(catenary: Catenary, mesh: LineMesh) -> NDArray[np.bool_]:
     return present
 
 
-def catenary_dof_map(present: NDArray[np.bool_]) -> NDArray[np.int64]:
+def catenary_dof_map(present: NDArray[np.bool_],
+                     free_ends: tuple[bool, bool] = (False, False)) -> NDArray[np.int64]:
     """Free-DOF numbers of each (node, component) that exists (``present``), -1 elsewhere and
-    where fixed: the end displacements of all wires are fixed (anchored)."""
+    where fixed: the end displacements of all wires are fixed (anchored), except at an end
+    marked in ``free_ends`` (first, last node): a cut end of a moving window
+    (:mod:`pantocat.dynamics.window`), where an absorbing dashpot replaces the rest of the line."""
     n_nodes, components = present.shape
     fixed = ~present
-    fixed[[0, -1], 0::2] = True  # the w components
+    ends = [node for node, free in zip((0, n_nodes - 1), free_ends, strict=True) if not free]
+    if ends:
+        fixed[ends, 0::2] = True  # the w components
     dof_of = np.full((n_nodes, components), -1, dtype=np.int64)
     dof_of[~fixed] = np.arange(int((~fixed).sum()))
     return dof_of
@@ -348,8 +353,12 @@ def full_catenary_triplets(
 def assemble_catenary(
     catenary: Catenary, mesh: LineMesh, configuration: StaticShape,
     contact_wire_section: NDArray[np.float64] | None = None,
+    free_ends: tuple[bool, bool] = (False, False),
 ) -> CatenarySystem:
     """Assemble M and K about the static configuration found by form finding.
+
+    ``free_ends``: keep the wires' end displacements free at the first / last node (a moving
+    window's cut ends, :func:`catenary_dof_map`); default: both anchored.
 
     ``contact_wire_section``: the remaining cross-section fraction of every contact-wire element
     (wear; see :func:`wire_triplets`), applied to the matrices only: the static configuration
@@ -364,7 +373,7 @@ def assemble_catenary(
         catenary, mesh, configuration.dropper_stiffness, configuration.dropper_length,
         contact_wire_section=contact_wire_section,
     )
-    dof_of = catenary_dof_map(component_present(catenary, mesh))
+    dof_of = catenary_dof_map(component_present(catenary, mesh), free_ends)
     free = dof_of.ravel()
     mask = (free[rows] >= 0) & (free[cols] >= 0)
     r, c = free[rows[mask]], free[cols[mask]]

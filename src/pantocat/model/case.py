@@ -23,6 +23,18 @@ from pantocat.model.pantograph import Pantograph
 SCHEMA_VERSION = 1
 
 
+class WindowSettings(FrozenModel):
+    """The moving window of ``run.domain = "window"`` (:mod:`pantocat.dynamics.window`)."""
+
+    spans_behind: int | None = quantity(
+        None, unit="-", description="Whole spans kept behind the trailing pantograph's span "
+        "(default: derived from the wave speed, pantocat.dynamics.window.window_plan).", ge=1,
+        le=50)
+    spans_ahead: int | None = quantity(
+        None, unit="-", description="Whole spans kept ahead of the leading pantograph's span "
+        "(default: derived from the wave speed).", ge=1, le=50)
+
+
 class RunSettings(FrozenModel):
     """How the pantograph runs and how the equations are discretized."""
 
@@ -58,11 +70,16 @@ class RunSettings(FrozenModel):
         -0.05, unit="-", description="HHT alpha (hht only; beta, gamma follow from it).",
         ge=-1 / 3, le=0,
     )
-    domain: Literal["full", "trimmed"] | None = quantity(
+    domain: Literal["full", "trimmed", "window"] | None = quantity(
         None, unit="-", description="Simulated line: 'full' (the default when unset) the whole "
         "catenary; 'trimmed' only the whole spans the statistics can feel and the pass stopped "
-        "just after the section (pantocat.dynamics.domain, docs/numerics.md); results keep the "
-        "original positions and report the trim in their domain_* attributes.")
+        "just after the section (pantocat.dynamics.domain, docs/numerics.md); 'window' a window "
+        "of a few spans travelling with the pantographs, with absorbing cut ends "
+        "(pantocat.dynamics.window); results keep the original positions and report the trim "
+        "in their domain_* (window_*) attributes.")
+    window: WindowSettings | None = quantity(
+        None, unit="-", description="Spans of the moving window (run.domain = 'window'); "
+        "default: derived.")
     output_interval: float | None = quantity(
         None, unit="s", description="Sampling interval of the recorded signals (default: the "
         "time step; must be a whole multiple of it). Signals are sampled, not averaged: the "

@@ -12,7 +12,8 @@ from pantocat.statics.form_finding import StaticConfiguration, form_find
 from pantocat.system.overlap import build_overlap_system
 
 
-def build_system(case: Case, contact_wire_section: NDArray[np.float64] | None = None
+def build_system(case: Case, contact_wire_section: NDArray[np.float64] | None = None,
+                 free_ends: tuple[bool, bool] = (False, False)
                  ) -> tuple[CatenarySystem, StaticConfiguration]:
     """Mesh, form-find and assemble the catenary of ``case``.
 
@@ -24,6 +25,9 @@ def build_system(case: Case, contact_wire_section: NDArray[np.float64] | None = 
         A worn contact wire's remaining section per element [-] (see
         :func:`pantocat.fem.assembly.assemble_catenary`); None: the new wire. Not available with
         an overlap.
+    free_ends
+        Leave the wires' end displacements free at the first / last support (a moving window's
+        cut ends, :mod:`pantocat.dynamics.window`); not available with an overlap.
 
     Returns
     -------
@@ -33,8 +37,11 @@ def build_system(case: Case, contact_wire_section: NDArray[np.float64] | None = 
     if case.catenary.overlap is not None:
         if contact_wire_section is not None:
             raise ValueError("a worn contact-wire section is not available with an overlap")
+        if any(free_ends):
+            raise ValueError("free ends are not available with an overlap")
         return build_overlap_system(case.catenary, case.run.element_length)
     mesh = build_mesh(case.catenary, case.run.element_length)
     configuration = form_find(case.catenary, mesh)
-    return (assemble_catenary(case.catenary, mesh, configuration, contact_wire_section),
+    return (assemble_catenary(case.catenary, mesh, configuration, contact_wire_section,
+                               free_ends),
             configuration)

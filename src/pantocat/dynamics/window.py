@@ -1,0 +1,570 @@
+"""A moving window for long lines (issue 18 item 2): a few spans travelling with the pantographs.
+
+Instead of the whole line, :func:`simulate_window` integrates a window of ``W`` whole spans: the
+trailing pantograph's span with ``spans_behind`` spans behind it, the leading pantograph's span
+with ``spans_ahead`` spans ahead of it, and the spans between the pantographs. Each time the
+leading pantograph crosses a support the window shifts by one span: the span behind leaves, a
+new span enters ahead from the static solution (zero displacement from the form-found
+configuration, zero velocity and acceleration: the linear model is written about the
+form-found equilibrium, so the line at rest without a pantograph is ``u = 0``), and every
+other DOF, the pantographs' state, the contact points and the droppers' slack set are carried
+over by node position. The cost per simulated metre is then the window's, whatever the line's
+length (``docs/numerics.md``, section "Moving window").
+
+Cut ends. A window's cut end is a support of the line. There the wires' vertical DOFs are left
+free (:func:`pantocat.fem.assembly.catenary_dof_map`) and each wire gets a dashpot of the
+string impedance ``Z = sqrt(T ρA)`` [N·s/m] (the exact end impedance of a semi-infinite
+string, which then reflects nothing). The dashpot is implicit: ``(1 + alpha) a1 Z`` is added to
+the diagonal of S = p M + q K before the factorization, and the compiled loop adds the
+dashpot's history term (``pantocat.dynamics._kernels._end_dashpots``). Bending, the supports and
+the droppers make the real line dispersive, so some of the wave still reflects: measured by
+:func:`reflection_test` on a plain wire and reported in the docs.
+
+Window size (:func:`window_plan`). The quasi-static uplift around a pantograph spreads over about
+two spans (``pantocat.dynamics.domain.MARGIN_SPANS``: an anchored end one span away moved σ by
+7 %), so at least two whole spans beyond each pantograph's span; ahead, the pantograph is
+anywhere in its span, so the default is ``spans_ahead = MARGIN_SPANS + 1`` and likewise behind.
+What reflects at the absorbing ends is small; the reflection of a wave sent ahead meets the
+leading pantograph after ``2 A c / (c² - v²)`` (A the distance to the front end), which with
+the derived window is a second or more: the residual echo is damped by then.
+
+Limits: one tension section (no overlap: the window falls back to the full model and says so),
+no virtual sensors, and the statistics section at most :data:`MAX_RECORDED_SPANS` spans (support
+uplift and dropper forces are recorded there only).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import xarray as xr
+from numpy.typing import NDArray
+
+from pantocat.dynamics import _kernels as kernels
+from pantocat.dynamics import simulate as sim  # imports this module: attributes used at run time
+from pantocat.dynamics.domain import MARGIN_SPANS, DomainReport, shift_result, trim_case
+from pantocat.errors import CaseError, SimulationError
+from pantocat.fem.banded import cholesky
+from pantocat.fem.mesh import CW2_W, CW_W, MW_W
+from pantocat.model.case import Case, dump_case, replace
+from pantocat.statics.equilibrium import StaticSolver, contact_wire_element
+from pantocat.system.build import build_system
+from pantocat.system.integrators import IntegratorCoefficients
+from pantocat.system.shared import SharedSystem, shared_key
+
+DEFAULT_SPANS_AHEAD = MARGIN_SPANS + 1
+"""Whole spans ahead of the leading pantograph's span (it may be anywhere in its span)."""
+
+DEFAULT_SPANS_BEHIND = MARGIN_SPANS + 1
+"""Whole spans behind the trailing pantograph's span."""
+
+MAX_RECORDED_SPANS = 60
+"""Spans of the statistics section at most: support uplift and dropper forces are recorded
+there, one column per support and dropper (a 50 km section would not fit in memory)."""
+
+SUB_CASE_RUN_M = 20.0
+"""Run [m] of a window's sub-case that is not the first (its run is not used: only its line)."""
+
+_KEY_SCALE = 1e6
+"""Node positions are matched between windows to 1 µm."""
+
+
+@dataclass(frozen=True)
+class WindowPlan:
+    """The moving window of a case (:func:`window_plan`).
+
+    Attributes
+    ----------
+    spans_behind, spans_ahead
+        Whole spans behind the trailing pantograph's span / ahead of the leading one's.
+    width
+        Spans of the window, ``spans_behind + between + 1 + spans_ahead``.
+    first_spans
+        First span of the window in each segment (0-based, increasing).
+    step_bounds
+        Time steps where the segments start and end, shape (n_segments + 1,).
+    impedance_N_s_m
+        End dashpots' impedances sqrt(T ρA) [N·s/m] of the contact wire and the messenger.
+    """
+
+    spans_behind: int
+    spans_ahead: int
+    width: int
+    first_spans: tuple[int, ...]
+    step_bounds: tuple[int, ...]
+    impedance_N_s_m: tuple[float, float]
+
+    @property
+    def shifts(self) -> int:
+        """How many times the window shifts."""
+        return len(self.first_spans) - 1
+
+
+def end_impedance(tension_N: float, mass_per_length_kg_m: float) -> float:
+    """The impedance sqrt(T ρA) [N·s/m] of a tensioned string: the force per unit transverse
+    velocity a semi-infinite string puts on its end, F = -Z v.
+
+    Parameters
+    ----------
+    tension_N
+        Tension T [N].
+    mass_per_length_kg_m
+        Mass per length ρA [kg/m].
+
+    Returns
+    -------
+    float
+        Z [N·s/m].
+    """
+    return math.sqrt(tension_N * mass_per_length_kg_m)
+
+
+def window_plan(case: Case) -> WindowPlan:
+    """The window's size and its shifts for ``case`` (see the module docstring).
+
+    Parameters
+    ----------
+    case
+        The case (its line, train, run and ``run.window``).
+
+    Returns
+    -------
+    WindowPlan
+        The spans, the segments and the end impedances.
+
+    Raises
+    ------
+    CaseError
+        When the window settings do not fit the line.
+    """
+    cat, run = case.catenary, case.run
+    settings = run.window
+    behind = DEFAULT_SPANS_BEHIND if settings is None or settings.spans_behind is None else (
+        settings.spans_behind)
+    ahead = DEFAULT_SPANS_AHEAD if settings is None or settings.spans_ahead is None else (
+        settings.spans_ahead)
+    supports = np.asarray(cat.support_positions, dtype=float)
+    n_spans = supports.size - 1
+    d_max = float(case.train.pantograph_distances[-1])
+    between = int(math.ceil(d_max / float(min(cat.span_lengths)) - 1e-9))
+    width = behind + between + 1 + ahead
+    if width > n_spans:
+        raise CaseError("run.window", f"{width} spans",
+                        f"a window narrower than the line's {n_spans} spans")
+    dt, v = run.time_step, run.speed
+    every = run.record_every
+    n_steps = run.n_steps
+    x_s = run.start_position
+
+    def first_span(x: float) -> int:
+        lead = int(np.searchsorted(supports, x + 1e-9, side="right")) - 1
+        lead = min(max(lead, 0), n_spans - 1)
+        return min(max(lead + 1 + ahead - width, 0), n_spans - width)
+
+    firsts = [first_span(x_s)]
+    bounds = [0]
+    for x_sup in supports[1:-1]:
+        if x_sup <= x_s + 1e-9:
+            continue
+        k = int(round((x_sup - x_s) / (v * dt) / every)) * every
+        if k >= n_steps:
+            break
+        f = first_span(float(x_sup))
+        if f != firsts[-1] and k > bounds[-1]:
+            firsts.append(f)
+            bounds.append(k)
+    bounds.append(n_steps)
+    return WindowPlan(
+        spans_behind=behind, spans_ahead=ahead, width=width, first_spans=tuple(firsts),
+        step_bounds=tuple(bounds),
+        impedance_N_s_m=(end_impedance(cat.contact_wire.tension,
+                                       cat.contact_wire.mass_per_length),
+                         end_impedance(cat.messenger_wire.tension,
+                                       cat.messenger_wire.mass_per_length)))
+
+
+def _report(case: Case, first: int, last: int, end_m: float) -> DomainReport:
+    supports = np.asarray(case.catenary.support_positions, dtype=float)
+    return DomainReport(
+        first_span=first, last_span=last, spans_total=supports.size - 1, spans_before=0,
+        spans_after=0, offset_m=float(supports[first]),
+        length_m=float(supports[last] - supports[first]), end_position_m=end_m,
+        rear_limit_m=-math.inf, front_limit_m=math.inf, wave_speed_m_s=0.0,
+        speed_m_s=case.run.speed, decay_rate_1_s=0.0, memory_s=math.inf, cost_fraction=1.0,
+        reason="moving window")
+
+
+def sub_case(case: Case, first: int, last: int, start_m: float | None = None,
+             end_m: float | None = None) -> tuple[Case, DomainReport]:
+    """The case on spans ``first .. last - 1`` (positions from its first support), with the
+    leading pantograph from ``start_m`` to ``end_m`` [m, line coordinates] (default: the middle
+    of the spans, over 1 m), no sensors and the statistics over the run.
+
+    Parameters
+    ----------
+    case
+        The full case.
+    first, last
+        Kept spans (0-based, ``repeat`` expanded).
+    start_m, end_m
+        The leading pantograph's start and end [m] in the full line's coordinates.
+
+    Returns
+    -------
+    tuple of Case and DomainReport
+        The sub-case (:func:`pantocat.dynamics.domain.trim_case`) and the report that shifts its
+        results back.
+    """
+    supports = np.asarray(case.catenary.support_positions, dtype=float)
+    d_max = float(case.train.pantograph_distances[-1])
+    if start_m is None or end_m is None:
+        start_m = float(supports[first] + d_max + 1.0)
+        end_m = start_m + SUB_CASE_RUN_M + d_max
+    section = [start_m, min(start_m + SUB_CASE_RUN_M, end_m - d_max)]
+    moved = replace(case, {"run.start_position": start_m, "run.end_position": end_m,
+                           "statistics.section": section, "sensors": [],
+                           "run.domain": None, "run.window": None})
+    report = _report(case, first, last, end_m)
+    return trim_case(moved, report), report
+
+
+@dataclass
+class _Window:
+    """One window's system, operators and the maps of its nodes and cut ends."""
+
+    first: int
+    offset_m: float
+    shared: SharedSystem
+    operator: kernels.LinearOperator
+    droppers: kernels.DropperOps
+    line: kernels.ContactLine  # start_position set per segment
+    node_key: NDArray[np.int64]  # global node position [µm] of each node
+    dropper_key: NDArray[np.int64]  # global position [µm] * 4 + wire of each dropper
+    support_key: NDArray[np.int64]  # global support position [µm]
+
+    @property
+    def system(self) -> Any:
+        return self.shared.system
+
+
+def _end_dofs(system: Any, free_ends: tuple[bool, bool], impedance: tuple[float, float],
+              n_contact_wires: int) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    dofs: list[int] = []
+    values: list[float] = []
+    n_nodes = system.mesh.n_nodes
+    comps = [(CW_W, impedance[0]), (MW_W, impedance[1])]
+    if n_contact_wires > 1:
+        comps.append((CW2_W, impedance[0]))
+    for node, free in zip((0, n_nodes - 1), free_ends, strict=True):
+        if not free:
+            continue
+        for comp, z in comps:
+            dof = int(system.dof_of[node, comp])
+            if dof >= 0:
+                dofs.append(dof)
+                values.append(z)
+    return np.array(dofs, dtype=np.int64), np.array(values, dtype=float)
+
+
+def window_shared(wcase: Case, free_ends: tuple[bool, bool], impedance: tuple[float, float]
+                  ) -> tuple[SharedSystem, NDArray[np.int64], NDArray[np.float64]]:
+    """The shared system of a window: ends in ``free_ends`` free, with implicit dashpots of
+    ``impedance`` (contact wire, messenger) [N·s/m] on the wires' end displacements.
+
+    Parameters
+    ----------
+    wcase
+        The window's case (:func:`sub_case`).
+    free_ends
+        Whether the first / last support is a cut end.
+    impedance
+        The dashpots' Z [N·s/m] of the contact wire(s) and the messenger.
+
+    Returns
+    -------
+    shared : SharedSystem
+        Matrices, the factor of S + (1 + alpha) a1 Z at the dashpots and the static solver.
+    end_dof, end_impedance : numpy.ndarray
+        The dashpots' DOFs and Z [N·s/m].
+    """
+    system, configuration = build_system(wcase, None, free_ends)
+    coefficients = IntegratorCoefficients.from_run(wcase.run)
+    p, q = coefficients.effective_scalars(system.damping_alpha, system.damping_beta)
+    s_lower = p * system.mass + q * system.stiffness
+    dofs, z = _end_dofs(system, free_ends, impedance, wcase.catenary.contact_wire_count)
+    s_lower[0, dofs] += (1.0 + coefficients.alpha) * coefficients.a1 * z
+    solver = StaticSolver(system)
+    if system.droppers.compression_ratio < 1.0:
+        _ = solver.dropper_columns
+    shared = SharedSystem(shared_key(wcase), system, configuration, coefficients, s_lower,
+                          cholesky(s_lower), solver)
+    return shared, dofs, z
+
+
+def _build_window(case: Case, plan: WindowPlan, first: int,
+                  cache: dict[str, tuple[SharedSystem, NDArray[np.int64], NDArray[np.float64]]],
+                  wcase: Case | None = None) -> _Window:
+    n_spans = len(case.catenary.support_positions) - 1
+    last = first + plan.width
+    if wcase is None:
+        wcase, _ = sub_case(case, first, last)
+    free_ends = (first > 0, last < n_spans)
+    key = shared_key(wcase) + repr(free_ends)
+    if key not in cache:
+        cache[key] = window_shared(wcase, free_ends, plan.impedance_N_s_m)
+    shared, dofs, z = cache[key]
+    operator, droppers = sim.time_loop_operators(shared)
+    starts, ptr, values = kernels.dropper_columns(operator, dofs, np.full(dofs.size, -1, np.int64),
+                                                  sim.COLUMN_TOLERANCE)
+    system = shared.system
+    run = case.run
+    offset = float(case.catenary.support_positions[first])
+    line = kernels.ContactLine(
+        node_x=system.mesh.node_x.copy(), cw_dof=np.ascontiguousarray(system.contact_wire_dof),
+        cw_static=np.ascontiguousarray(system.contact_wire_static),
+        reference_height=float(system.reference_height), speed=float(run.speed),
+        start_position=0.0, contact_stiffness=float(run.contact_stiffness), moving_force=0.0,
+        column_tolerance=sim.COLUMN_TOLERANCE, moving_load=False, end_dof=dofs, end_impedance=z,
+        end_col_start=starts, end_col_ptr=ptr, end_col_val=values)
+    node_key = np.rint((system.mesh.node_x + offset) * _KEY_SCALE).astype(np.int64)
+    drop = system.droppers
+    dropper_key = node_key[drop.node] * 4 + drop.wire
+    support_key = np.rint((system.mesh.support_x + offset) * _KEY_SCALE).astype(np.int64)
+    return _Window(first, offset, shared, operator, droppers, line, node_key, dropper_key,
+                   support_key)
+
+
+def _match(keys_to: NDArray[np.int64], keys_from: NDArray[np.int64]
+           ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Indices (into keys_to, into keys_from) of the keys present in both."""
+    order = np.argsort(keys_from, kind="stable")
+    pos = np.searchsorted(keys_from[order], keys_to)
+    pos = np.minimum(pos, keys_from.size - 1)
+    found = keys_from[order][pos] == keys_to
+    return np.flatnonzero(found), order[pos[found]]
+
+
+def shift_state(state: kernels.State, old: _Window, new: _Window, x_ref_m: float,
+                points: kernels.ContactPoints) -> kernels.State:
+    """The state of window ``old`` moved onto window ``new`` (see the module docstring): DOFs
+    copied by node position and component, new nodes at rest in the static configuration, the
+    pantographs, contact forces and dropper slack set carried over; ``x_ref_m`` is the leading
+    pantograph's position [m, line coordinates]."""
+    n = new.system.n_dofs
+    u, v, a = np.zeros(n), np.zeros(n), np.zeros(n)
+    i_new, i_old = _match(new.node_key, old.node_key)
+    d_new = new.system.dof_of[i_new].ravel()
+    d_old = old.system.dof_of[i_old].ravel()
+    both = (d_new >= 0) & (d_old >= 0)
+    u[d_new[both]] = state.u[d_old[both]]
+    v[d_new[both]] = state.v[d_old[both]]
+    a[d_new[both]] = state.a[d_old[both]]
+    n_d = new.droppers.mw_dof.size
+    slack_force, slack = np.zeros(n_d), np.zeros(n_d, dtype=np.int8)
+    j_new, j_old = _match(new.dropper_key, old.dropper_key)
+    slack_force[j_new] = state.slack_force[j_old]
+    slack[j_new] = state.slack[j_old]
+    positions = x_ref_m - new.offset_m + points.offset
+    mesh = new.system.mesh
+    return kernels.State(
+        u=u, v=v, a=a, up=state.up.copy(), vp=state.vp.copy(), ap=state.ap.copy(),
+        slack_force=slack_force, slack=slack, scalars=np.zeros(1),
+        contact_force=state.contact_force.copy(), contact_active=state.contact_active.copy(),
+        contact_element=np.array([mesh.element_at(float(x)) for x in positions],
+                                 dtype=np.int64),
+        prev_shape=np.array([contact_wire_element(new.system, float(x), int(w))[1]
+                             for x, w in zip(positions, points.wire, strict=True)]))
+
+
+def _refuse_reason(case: Case) -> str | None:
+    if case.catenary.overlap is not None:
+        return ("the moving window runs on one tension section (its cut ends need the wires "
+                "continuous); the full line was simulated for this overlap")
+    return None
+
+
+def simulate_window(case: Case, progress: Callable[[int, int], None] | None = None
+                    ) -> xr.Dataset:
+    """Simulate ``case`` in a moving window (module docstring) and return the result in the
+    line's coordinates, with the layout of :func:`pantocat.dynamics.simulate.to_dataset`.
+
+    Parameters
+    ----------
+    case
+        The case (``run.domain = "window"``; ``run.window`` sets the spans, SI units).
+    progress
+        Called as ``progress(done_steps, total_steps)`` after every segment.
+
+    Returns
+    -------
+    xarray.Dataset
+        The signals of :func:`pantocat.dynamics.simulate.to_dataset`; supports, droppers and
+        nodes are those of the spans touching the statistics section (support uplift and
+        dropper forces recorded while they are in the window, 0 before they enter and after they
+        leave). Attributes ``domain = "window"``, ``window_spans``, ``window_spans_behind``,
+        ``window_spans_ahead``, ``window_shifts``, ``window_systems`` (distinct factorized
+        windows), ``window_end_impedance_N_s_m`` (contact wire, messenger) and ``case_toml`` (the
+        case as given). Where the window cannot run the case (an overlap), the full model's
+        result with ``domain = "full"`` and ``domain_reason``.
+
+    Raises
+    ------
+    CaseError
+        When the window does not fit the line, with virtual sensors, or with a statistics
+        section longer than :data:`MAX_RECORDED_SPANS` spans.
+    SimulationError
+        When the solution diverges.
+    """
+    from_full = _refuse_reason(case)
+    if from_full is not None:
+        prepared = sim.prepare(case)
+        ds = sim.to_dataset(prepared, *sim.integrate(prepared, progress))
+        ds.attrs.update({"domain": "full", "domain_reason": from_full,
+                         "case_toml": dump_case(case)})
+        return ds
+    if case.sensors:
+        raise CaseError("sensors", f"{len(case.sensors)} sensors",
+                        "none with run.domain = 'window' (use 'full' or 'trimmed')")
+    plan = window_plan(case)
+    run = case.run
+    supports = np.asarray(case.catenary.support_positions, dtype=float)
+    n_spans = supports.size - 1
+    lo, hi = case.statistics.section
+    r0 = int(np.clip(np.searchsorted(supports, lo, side="right") - 1, 0, n_spans - 1))
+    r1 = int(np.clip(np.searchsorted(supports, hi, side="left"), r0 + 1, n_spans))
+    d_max = float(case.train.pantograph_distances[-1])
+    while supports[r1] - supports[r0] < 2.0 * d_max + 2.0 * SUB_CASE_RUN_M and (
+            r0 > 0 or r1 < n_spans):  # room for the sub-case's own run (only its line is used)
+        r0, r1 = max(r0 - 1, 0), min(r1 + 1, n_spans)
+    if r1 - r0 > MAX_RECORDED_SPANS:
+        raise CaseError("statistics.section", f"{r1 - r0} spans",
+                        f"at most {MAX_RECORDED_SPANS} spans with run.domain = 'window'")
+    dt, v, x_s = run.time_step, run.speed, run.start_position
+    bounds = plan.step_bounds
+    cache: dict[str, tuple[SharedSystem, NDArray[np.int64], NDArray[np.float64]]] = {}
+
+    # the first window: its static equilibrium with the pantographs is the initial state
+    f0 = plan.first_spans[0]
+    x1 = x_s + v * bounds[1] * dt
+    case0, _ = sub_case(case, f0, f0 + plan.width, x_s, max(x1, x_s + v * dt))
+    window = _build_window(case, plan, f0, cache, case0)
+    prepared0 = sim.prepare(case0, shared=window.shared)
+    points, strip = sim.contact_points(case, run.n_steps)
+    state = sim._initial_state(prepared0)
+    panto = prepared0.pantograph
+
+    # the output: the spans touching the statistics section
+    ref_case, ref_report = sub_case(case, r0, r1)
+    ref_system, ref_configuration = build_system(ref_case)
+    ref_offset = ref_report.offset_m
+    every = run.record_every
+    n_rec = run.n_steps // every + 1
+    n_p = panto.mass.shape[0]
+    n_c = points.offset.size
+    ref_support_key = np.rint((ref_system.mesh.support_x + ref_offset) * _KEY_SCALE
+                              ).astype(np.int64)
+    ref_nodes = np.rint((ref_system.mesh.node_x + ref_offset) * _KEY_SCALE).astype(np.int64)
+    ref_dropper_key = ref_nodes[ref_system.droppers.node] * 4 + ref_system.droppers.wire
+    out = {
+        "time": np.zeros(n_rec), "position": np.zeros(n_rec),
+        "contact_force": np.zeros((n_rec, n_c)), "contact_height": np.zeros((n_rec, n_c)),
+        "pantograph_displacement": np.zeros((n_rec, n_p)),
+        "pantograph_acceleration": np.zeros((n_rec, n_p)),
+        "pantograph_velocity": np.zeros((n_rec, n_p)),
+        "support_uplift": np.zeros((n_rec, ref_support_key.size)),
+        "dropper_force": np.zeros((n_rec, ref_dropper_key.size)),
+    }
+    counters = np.zeros(len(kernels.COUNTER_NAMES), dtype=np.int64)
+    wall = 0.0
+    varying = points.weights.shape[0] > 1
+    for j, first in enumerate(plan.first_spans):
+        k0, k1 = bounds[j], bounds[j + 1]
+        x0 = x_s + v * k0 * dt
+        if j > 0:
+            new = _build_window(case, plan, first, cache)
+            state = shift_state(state, window, new, x0, points)
+            window = new
+        line = window.line._replace(start_position=x0 - window.offset_m)
+        seg_points = points._replace(weights=np.ascontiguousarray(points.weights[k0:k1 + 1])
+                                     ) if varying else points
+        seg = dataclasses.replace(prepared0, system=window.system, n_steps=k1 - k0,
+                                  points=seg_points, droppers=window.droppers, line=line,
+                                  operator=window.operator)
+        rec = sim._recorder(seg)
+        work = sim._workspace(seg)
+        state.scalars[0] = 0.0
+        kernels.record_sample(rec, line, seg_points, window.droppers, state, 0)
+        if j == 0:  # compile (or load) the loop outside the timing
+            kernels.run_steps(window.operator, line, seg_points, window.droppers, panto, state,
+                              work, rec, 0, 0)
+        start = _time.perf_counter()
+        kernels.run_steps(window.operator, line, seg_points, window.droppers, panto, state,
+                          work, rec, 0, k1 - k0)
+        wall += _time.perf_counter() - start
+        if not (np.isfinite(state.contact_force).all() and np.isfinite(state.u).all()):
+            raise SimulationError(f"the solution diverged before t = {k1 * dt:.3f} s "
+                                  "(non-finite displacements) in the moving window")
+        _merge(out, rec, k0 // every, 0 if j == 0 else 1, k0 * dt,
+               window.offset_m - ref_offset, window, ref_support_key, ref_dropper_key)
+        _add_counters(counters, rec.counters)
+        if progress is not None:
+            progress(k1, run.n_steps)
+
+    rec_all = _global_recorder(out, counters)
+    ref_prepared = dataclasses.replace(
+        prepared0, case=ref_case, system=ref_system, configuration=ref_configuration,
+        points=points, contact_strip=strip, n_steps=run.n_steps)
+    ds = shift_result(sim.to_dataset(ref_prepared, rec_all, wall), ref_report)
+    for name in [a for a in ds.attrs if a.startswith("domain_")]:
+        del ds.attrs[name]
+    ds.attrs.update({
+        "domain": "window", "case_toml": dump_case(case), "window_spans": plan.width,
+        "window_spans_behind": plan.spans_behind, "window_spans_ahead": plan.spans_ahead,
+        "window_shifts": plan.shifts, "window_systems": len(cache),
+        "window_end_impedance_N_s_m": np.asarray(plan.impedance_N_s_m, dtype=float),
+        "n_dofs": int(window.system.n_dofs),
+    })
+    return ds
+
+
+def _merge(out: dict[str, NDArray[np.float64]], rec: kernels.Recorder, row0: int, skip: int,
+           t0: float, dx: float, window: _Window, support_key: NDArray[np.int64],
+           dropper_key: NDArray[np.int64]) -> None:
+    """Copy a segment's recorded rows (from ``skip``) into the whole pass's arrays."""
+    rows = slice(row0 + skip, row0 + rec.time.size)
+    out["time"][rows] = rec.time[skip:] + t0
+    out["position"][rows] = rec.position[skip:] + dx
+    for name in ("contact_force", "contact_height", "pantograph_displacement",
+                 "pantograph_acceleration", "pantograph_velocity"):
+        out[name][rows] = getattr(rec, name)[skip:]
+    i_ref, i_win = _match(support_key, window.support_key)
+    out["support_uplift"][rows, i_ref] = rec.support_uplift[skip:, i_win]
+    j_ref, j_win = _match(dropper_key, window.dropper_key)
+    out["dropper_force"][rows, j_ref] = rec.dropper_force[skip:, j_win]
+
+
+def _add_counters(total: NDArray[np.int64], seg: NDArray[np.int64]) -> None:
+    for i in range(total.size):
+        total[i] = max(total[i], seg[i]) if i == kernels.C_MAX_ITER else total[i] + seg[i]
+
+
+def _global_recorder(out: dict[str, NDArray[np.float64]], counters: NDArray[np.int64]
+                     ) -> kernels.Recorder:
+    n_rec = out["time"].size
+    return kernels.Recorder(
+        record_every=np.ones(1, dtype=np.int64), support_dof=np.zeros(0, dtype=np.int64),
+        time=out["time"], position=out["position"], contact_force=out["contact_force"],
+        contact_height=out["contact_height"],
+        pantograph_displacement=out["pantograph_displacement"],
+        pantograph_acceleration=out["pantograph_acceleration"],
+        pantograph_velocity=out["pantograph_velocity"], support_uplift=out["support_uplift"],
+        dropper_force=out["dropper_force"], counters=counters,
+        sensor_dofs=np.zeros((0, 4), dtype=np.int64), sensor_shape=np.zeros((0, 4)),
+        sensor_displacement=np.zeros((n_rec, 0)), sensor_acceleration=np.zeros((n_rec, 0)))
+
