@@ -50,9 +50,11 @@ from pantocat.dynamics import _kernels as kernels
 from pantocat.dynamics import simulate as sim  # imports this module: attributes used at run time
 from pantocat.dynamics.domain import MARGIN_SPANS, DomainReport, shift_result, trim_case
 from pantocat.errors import CaseError, SimulationError
-from pantocat.fem.banded import cholesky
+from pantocat.fem.assembly import wire_triplets
+from pantocat.fem.banded import band_from_triplets, cholesky, pad_band
 from pantocat.fem.mesh import CW2_W, CW_W, MW_W
 from pantocat.model.case import Case, dump_case, replace
+from pantocat.model.catenary import Wire
 from pantocat.statics.equilibrium import StaticSolver, contact_wire_element
 from pantocat.system.build import build_system
 from pantocat.system.integrators import IntegratorCoefficients
@@ -309,9 +311,9 @@ def window_shared(wcase: Case, free_ends: tuple[bool, bool], impedance: tuple[fl
 
 def _build_window(case: Case, plan: WindowPlan, first: int,
                   cache: dict[str, tuple[SharedSystem, NDArray[np.int64], NDArray[np.float64]]],
-                  wcase: Case | None = None) -> _Window:
+                  wcase: Case | None = None, last: int | None = None) -> _Window:
     n_spans = len(case.catenary.support_positions) - 1
-    last = first + plan.width
+    last = first + plan.width if last is None else last
     if wcase is None:
         wcase, _ = sub_case(case, first, last)
     free_ends = (first > 0, last < n_spans)
@@ -450,14 +452,23 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
     cache: dict[str, tuple[SharedSystem, NDArray[np.int64], NDArray[np.float64]]] = {}
 
     # the first window: its static equilibrium with the pantographs is the initial state
+    # (on more spans ahead where the sub-case's run needs them: the trailing pantograph must
+    # pass its section; the extra spans are dropped by the first shift_state)
     f0 = plan.first_spans[0]
-    x1 = x_s + v * bounds[1] * dt
-    case0, _ = sub_case(case, f0, f0 + plan.width, x_s, max(x1, x_s + v * dt))
-    window = _build_window(case, plan, f0, cache, case0)
-    prepared0 = sim.prepare(case0, shared=window.shared)
+    x1 = max(x_s + v * bounds[1] * dt, x_s + d_max + SUB_CASE_RUN_M)
+    last0 = f0 + plan.width
+    while supports[last0] < x1 + 1.0 and last0 < n_spans:
+        last0 += 1
+    case0, _ = sub_case(case, f0, last0, x_s, min(x1, float(supports[last0]) - 1.0))
+    window0 = _build_window(case, plan, f0, cache, case0, last0)
+    prepared0 = sim.prepare(case0, shared=window0.shared)
     points, strip = sim.contact_points(case, run.n_steps)
     state = sim._initial_state(prepared0)
     panto = prepared0.pantograph
+    window = window0
+    if last0 != f0 + plan.width:
+        window = _build_window(case, plan, f0, cache)
+        state = shift_state(state, window0, window, x_s, points)
 
     # the output: the spans touching the statistics section
     ref_case, ref_report = sub_case(case, r0, r1)
@@ -568,3 +579,145 @@ def _global_recorder(out: dict[str, NDArray[np.float64]], counters: NDArray[np.i
         sensor_dofs=np.zeros((0, 4), dtype=np.int64), sensor_shape=np.zeros((0, 4)),
         sensor_displacement=np.zeros((n_rec, 0)), sensor_acceleration=np.zeros((n_rec, 0)))
 
+
+
+def reflection_test(wire: Wire | None = None, length_m: float = 120.0,
+                    element_m: float = 0.25, pulse_width_m: float = 2.0,
+                    time_step_s: float = 5e-4, end: str = "dashpot") -> dict[str, float]:
+    """Energy a plain wire's end sends back: a pulse test through the compiled time loop.
+
+    A tensioned wire of ``length_m`` (no supports, no damping; its left end anchored) carries
+    a Gaussian pulse of standard deviation ``pulse_width_m`` in its middle, travelling right at
+    c = sqrt(T / ρA) (u = g(x), v = -c g'(x), theta = g'). The right end is a cut end with the
+    dashpot sqrt(T ρA) (``end = "dashpot"``, as in a moving window) or anchored (``"fixed"``).
+    After the time the pulse needs to reach the end and come back to the middle, the energy
+    left in the wire over the initial energy is the reflected energy ratio R_E (the pulse has
+    either left through the dashpot or been reflected); the amplitude reflection coefficient
+    is sqrt(R_E). Newmark (beta = 1/4, gamma = 1/2) with ``time_step_s``.
+
+    Parameters
+    ----------
+    wire
+        The wire (default: the EN 50318 contact wire, T = 20 kN, ρA = 1.35 kg/m, EI = 195 N·m²).
+    length_m
+        Wire length [m].
+    element_m
+        Element length [m].
+    pulse_width_m
+        Standard deviation of the Gaussian pulse [m] (its spectrum reaches about
+        c / (2π width) Hz at one standard deviation).
+    time_step_s
+        Time step [s].
+    end
+        ``"dashpot"`` or ``"fixed"``.
+
+    Returns
+    -------
+    dict
+        ``energy_ratio`` R_E [-], ``reflection`` sqrt(R_E) [-], ``impedance_N_s_m`` Z,
+        ``wave_speed_m_s`` c, ``frequency_hz`` c / (2π width).
+    """
+    if end not in ("dashpot", "fixed"):
+        raise ValueError(f"end must be 'dashpot' or 'fixed', got {end!r}")
+    if wire is None:
+        wire = Wire(tension=20000.0, mass_per_length=1.35, bending_stiffness=195.0)
+    n_el = int(round(length_m / element_m))
+    node_x = np.linspace(0.0, length_m, n_el + 1)
+    n_nodes = node_x.size
+    full = np.arange(2 * n_nodes)
+    keep = np.ones(2 * n_nodes, dtype=bool)
+    keep[0] = False  # the left end anchored
+    if end == "fixed":
+        keep[2 * (n_nodes - 1)] = False
+    free = np.full(2 * n_nodes, -1, dtype=np.int64)
+    free[keep] = np.arange(int(keep.sum()))
+    rows, cols, k_vals, m_vals = wire_triplets(node_x, wire, full[0::2], full[1::2])
+    mask = keep[rows] & keep[cols]
+    n = int(keep.sum())
+    stiffness = band_from_triplets(free[rows[mask]], free[cols[mask]], k_vals[mask], n)
+    mass = band_from_triplets(free[rows[mask]], free[cols[mask]], m_vals[mask], n)
+    kd = max(stiffness.shape[0], mass.shape[0]) - 1
+    stiffness, mass = pad_band(stiffness, kd), pad_band(mass, kd)
+    co = IntegratorCoefficients(dt=time_step_s, alpha=0.0, beta=0.25, gamma=0.5)
+    p, q = co.effective_scalars(0.0, 0.0)
+    s_lower = p * mass + q * stiffness
+    z = end_impedance(wire.tension, wire.mass_per_length)
+    dofs = np.array([free[2 * (n_nodes - 1)]] if end == "dashpot" else [], dtype=np.int64)
+    s_lower[0, dofs] += (1.0 + co.alpha) * co.a1 * z
+    coef = np.array([co.a0, co.a1, co.a2, co.a3, co.a4, co.a5, co.alpha, 0.0, 0.0, p, q, co.dt,
+                     co.gamma])
+    op = kernels.linear_operator(cholesky(s_lower), mass, coef)
+    starts, ptr, values = kernels.dropper_columns(op, dofs, np.full(dofs.size, -1, np.int64),
+                                                  sim.COLUMN_TOLERANCE)
+    cw_dof = np.stack([free[0::2], free[1::2]], axis=1)[None].astype(np.int64)
+    line = kernels.ContactLine(
+        node_x=node_x, cw_dof=np.ascontiguousarray(cw_dof), cw_static=np.zeros((1, n_nodes, 2)),
+        reference_height=0.0, speed=0.0, start_position=0.5 * length_m, contact_stiffness=1.0,
+        moving_force=0.0, column_tolerance=sim.COLUMN_TOLERANCE, moving_load=True,
+        end_dof=dofs, end_impedance=np.full(dofs.size, z), end_col_start=starts,
+        end_col_ptr=ptr, end_col_val=values)
+    points = kernels.ContactPoints(offset=np.zeros(1), wire=np.zeros(1, dtype=np.int64),
+                                   pantograph=np.zeros(1, dtype=np.int64),
+                                   dofs=np.full((1, 1), -1, np.int64), weights=np.zeros((1, 1, 1)))
+    empty_i, empty_f = np.zeros(0, dtype=np.int64), np.zeros(0)
+    droppers = kernels.DropperOps(
+        mw_dof=empty_i, cw_dof=empty_i, stiffness=empty_f, preload=empty_f, col_start=empty_i,
+        col_ptr=np.zeros(1, dtype=np.int64), col_val=empty_f, compression_ratio=1.0,
+        slack_modelled=False, rayleigh_beta=0.0)
+    one = np.ones((1, 1))
+    panto = kernels.PantographOps(one, np.zeros((1, 1)), one, one / (co.a0 + 1.0),
+                                  np.zeros((1, 1)))
+    c = wire.wave_speed
+    x0, sd = 0.5 * length_m, pulse_width_m
+    g = np.exp(-0.5 * ((node_x - x0) / sd) ** 2)
+    dg = -(node_x - x0) / sd**2 * g
+    u_full = np.zeros(2 * n_nodes)
+    v_full = np.zeros(2 * n_nodes)
+    u_full[0::2], u_full[1::2] = g, dg
+    v_full[0::2] = -c * dg
+    v_full[1::2] = -c * (-(1.0 / sd**2) * g - (node_x - x0) / sd**2 * dg)
+    u, v = u_full[keep].copy(), v_full[keep].copy()
+    mass_full = _dense(mass)
+    k_full = _dense(stiffness)
+    a = np.linalg.solve(mass_full, -k_full @ u)  # the wire's acceleration of the initial state
+    n_steps = int(round((length_m / c) / time_step_s))  # to the end and back to the middle
+    state = kernels.State(
+        u=u, v=v, a=a, up=np.zeros(1), vp=np.zeros(1), ap=np.zeros(1), slack_force=empty_f.copy(),
+        slack=np.zeros(0, dtype=np.int8), scalars=np.zeros(1), contact_force=np.zeros(1),
+        contact_active=np.zeros(1, dtype=np.int64),
+        contact_element=np.array([n_el // 2], dtype=np.int64), prev_shape=np.zeros((1, 4)))
+    work = kernels.Workspace(
+        rhs=np.zeros(n), source=np.zeros(n), node_cols=np.zeros((2, 2, n)),
+        node_win=np.zeros((2, 2, 2), dtype=np.int64), node_of_slot=np.full(2, -1, np.int64),
+        t_corr=empty_f.copy(), g_wc=np.zeros((0, 1)), active=empty_i.copy(),
+        small_a=np.zeros((1, 1)), small_b=np.zeros(1), rhs_p=np.zeros(1), up_free=np.zeros(1))
+    rec = kernels.Recorder(
+        record_every=np.array([n_steps], dtype=np.int64), support_dof=empty_i.copy(),
+        time=np.zeros(2), position=np.zeros(2), contact_force=np.zeros((2, 1)),
+        contact_height=np.zeros((2, 1)), pantograph_displacement=np.zeros((2, 1)),
+        pantograph_acceleration=np.zeros((2, 1)), pantograph_velocity=np.zeros((2, 1)),
+        support_uplift=np.zeros((2, 0)), dropper_force=np.zeros((2, 0)),
+        counters=np.zeros(len(kernels.COUNTER_NAMES), dtype=np.int64),
+        sensor_dofs=np.zeros((0, 4), dtype=np.int64), sensor_shape=np.zeros((0, 4)),
+        sensor_displacement=np.zeros((2, 0)), sensor_acceleration=np.zeros((2, 0)))
+
+    def energy() -> float:
+        return float(0.5 * state.v @ mass_full @ state.v + 0.5 * state.u @ k_full @ state.u)
+
+    e0 = energy()
+    kernels.run_steps(op, line, points, droppers, panto, state, work, rec, 0, n_steps)
+    ratio = energy() / e0
+    return {"energy_ratio": ratio, "reflection": math.sqrt(max(ratio, 0.0)),
+            "impedance_N_s_m": z, "wave_speed_m_s": c,
+            "frequency_hz": c / (2.0 * math.pi * pulse_width_m)}
+
+
+def _dense(lower: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A symmetric matrix from lower band storage."""
+    kd1, n = lower.shape
+    out = np.zeros((n, n))
+    for k in range(kd1):
+        idx = np.arange(n - k)
+        out[idx + k, idx] = lower[k, :n - k]
+        out[idx, idx + k] = lower[k, :n - k]
+    return out
