@@ -1,0 +1,119 @@
+"""The moving window (pantocat.dynamics.window): plan, state shift, end dashpots, bad settings."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shared_case
+
+import pantocat
+from pantocat.dynamics import _kernels as kernels
+from pantocat.dynamics import window
+from pantocat.errors import CaseError, CaseErrors
+from pantocat.fem.mesh import CW_W, MW_W
+from pantocat.model.catenary import Wire
+from pantocat.signals.statistics import contact_force_statistics
+
+
+def _six_spans(**changes: object) -> pantocat.Case:
+    # the shared small case on six spans, the run over spans 1-3 (two shifts of a 3-span window)
+    return shared_case.case(**{"catenary.spans.0.repeat": 6, "run.end_position": 240.0,
+                               "statistics.section": [200.0, 240.0],
+                               "run.window": {"spans_behind": 1, "spans_ahead": 1}, **changes})
+
+
+def test_plan_shifts_one_span_at_each_support() -> None:
+    plan = window.window_plan(_six_spans())
+    # behind 1 + the pantograph's span + ahead 1; the run starts at support 1 (span 1 is the
+    # pantograph's: window 0-2) and crosses supports 2 and 3 (windows 1-3 and 2-4)
+    assert plan.width == 3
+    assert plan.first_spans == (0, 1, 2)
+    dt, v = 5e-4, 300.0 / 3.6
+    # each shift at the step where the pantograph reaches the support (to one step)
+    assert plan.step_bounds[1] == pytest.approx(60.0 / (v * dt), abs=1.0)
+    assert plan.step_bounds[2] == pytest.approx(120.0 / (v * dt), abs=1.0)
+    # the string impedance sqrt(T rhoA) of EN 50318's wires (20 kN, 1.35 kg/m; 16 kN, 1.07 kg/m)
+    assert plan.impedance_N_s_m == pytest.approx((np.sqrt(20000 * 1.35), np.sqrt(16000 * 1.07)),
+                                                 rel=1e-12)
+
+
+def test_shift_copies_the_field_by_position_and_brings_new_spans_at_rest() -> None:
+    case = _six_spans()
+    plan = window.window_plan(case)
+    cache: dict = {}
+    old = window._build_window(case, plan, 0, cache)
+    new = window._build_window(case, plan, 1, cache)
+    # a known field of the line position x: u = sin(x / 7) on every DOF, v = cos, a = x / 100
+    x_old = old.system.mesh.node_x  # window 0 starts at the line's first support
+    n = old.system.n_dofs
+    u, v, a = np.zeros(n), np.zeros(n), np.zeros(n)
+    for comp in range(old.system.dof_of.shape[1]):
+        dof = old.system.dof_of[:, comp]
+        has = dof >= 0
+        u[dof[has]] = np.sin(x_old[has] / 7.0) + comp
+        v[dof[has]] = np.cos(x_old[has] / 7.0)
+        a[dof[has]] = x_old[has] / 100.0
+    n_d = old.droppers.mw_dof.size
+    slack = (np.arange(n_d) % 3 == 0).astype(np.int8)
+    points, _ = pantocat.dynamics.simulate.contact_points(case, 1)
+    state = kernels.State(
+        u=u, v=v, a=a, up=np.arange(3.0), vp=np.ones(3), ap=np.zeros(3),
+        slack_force=np.where(slack == 1, -5.0, 0.0), slack=slack, scalars=np.zeros(1),
+        contact_force=np.array([120.0]), contact_active=np.ones(1, dtype=np.int64),
+        contact_element=np.zeros(1, dtype=np.int64), prev_shape=np.zeros((1, 4)))
+    moved = window.shift_state(state, old, new, 130.0, points)
+    x_new = new.system.mesh.node_x + 60.0  # window 1 starts at support 1 (60 m)
+    for comp in (CW_W, MW_W):
+        dof = new.system.dof_of[:, comp]
+        has = dof >= 0
+        overlap = has & (x_new <= 180.0 + 1e-9)
+        entering = has & (x_new > 180.0 + 1e-9)
+        # exactly the old values where the windows overlap (copied, not interpolated)
+        np.testing.assert_array_equal(moved.u[dof[overlap]], np.sin(x_new[overlap] / 7.0) + comp)
+        np.testing.assert_array_equal(moved.v[dof[overlap]], np.cos(x_new[overlap] / 7.0))
+        # the entering span at the static configuration (u = 0), at rest
+        assert np.all(moved.u[dof[entering]] == 0.0) and np.all(moved.v[dof[entering]] == 0.0)
+        assert entering.sum() > 100
+    # the droppers' slack set follows them: window 0's droppers of spans 1-2 are window 1's 0-1
+    per_span = n_d // 3
+    np.testing.assert_array_equal(moved.slack[:2 * per_span], slack[per_span:])
+    assert np.all(moved.slack[2 * per_span:] == 0)
+    np.testing.assert_array_equal(moved.up, state.up)
+    # the contact point at 130 m is in window 1's element at 70 m
+    assert new.system.mesh.node_x[moved.contact_element[0]] <= 70.0 < new.system.mesh.node_x[
+        moved.contact_element[0] + 1]
+
+
+def test_end_dashpot_absorbs_a_pulse_a_fixed_end_reflects_it() -> None:
+    # a fixed end sends the whole energy back (Newmark's average acceleration conserves it)
+    fixed = window.reflection_test(end="fixed")
+    assert fixed["energy_ratio"] == pytest.approx(1.0, abs=1e-9)
+    # a plain string (no bending): sqrt(T rhoA) is its exact end impedance; what is left is the
+    # discretization's (measured 3.6e-6 in amplitude, bound 1e-4)
+    string = window.reflection_test(wire=Wire(tension=2e4, mass_per_length=1.35,
+                                              bending_stiffness=0.0))
+    assert string["reflection"] < 1e-4
+    # EN 50318's contact wire with its bending stiffness at ~10 Hz: measured 0.17 %, bound 1 %
+    assert window.reflection_test(pulse_width_m=2.0)["reflection"] < 0.01
+
+
+def test_bad_window_settings_are_case_errors() -> None:
+    with pytest.raises(CaseErrors, match="run.window"):
+        shared_case.case(**{"run.window": {"spans_behind": 0}})
+    with pytest.raises(CaseError, match="run.window"):  # wider than the line's 4 spans
+        window.window_plan(shared_case.case(**{"run.domain": "window"}))
+    sensors = [{"name": "s", "position": 200.0, "wire": "contact"}]
+    with pytest.raises(CaseError, match="sensors"):
+        window.simulate_window(_six_spans(sensors=sensors))
+
+
+def test_window_result_has_the_full_layout_in_line_coordinates() -> None:
+    case = _six_spans(**{"run.domain": "window"})
+    ds = pantocat.simulate(case)
+    assert ds.attrs["domain"] == "window" and ds.attrs["window_shifts"] == 2
+    assert ds["position"].values[0] == pytest.approx(60.0)
+    assert ds["position"].values[-1] == pytest.approx(240.0, abs=0.1)
+    # the recorded time is uniform across the shifts (one time step)
+    assert np.allclose(np.diff(ds["time"].values), 5e-4, rtol=1e-9)
+    stats = contact_force_statistics(ds, case.statistics)
+    assert 50.0 < stats.mean_N < 200.0  # a plausible force, the full model's in the slow test
