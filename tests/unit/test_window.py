@@ -40,9 +40,8 @@ def test_plan_shifts_one_span_at_each_support() -> None:
 def test_shift_copies_the_field_by_position_and_brings_new_spans_at_rest() -> None:
     case = _six_spans()
     plan = window.window_plan(case)
-    cache: dict = {}
-    old = window._build_window(case, plan, 0, cache)
-    new = window._build_window(case, plan, 1, cache)
+    builder = window._Builder(case, plan)
+    old, new = builder.build(0), builder.build(1)
     # a known field of the line position x: u = sin(x / 7) on every DOF, v = cos, a = x / 100
     x_old = old.system.mesh.node_x  # window 0 starts at the line's first support
     n = old.system.n_dofs

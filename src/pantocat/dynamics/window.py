@@ -309,37 +309,68 @@ def window_shared(wcase: Case, free_ends: tuple[bool, bool], impedance: tuple[fl
     return shared, dofs, z
 
 
-def _build_window(case: Case, plan: WindowPlan, first: int,
-                  cache: dict[str, tuple[SharedSystem, NDArray[np.int64], NDArray[np.float64]]],
-                  wcase: Case | None = None, last: int | None = None) -> _Window:
-    n_spans = len(case.catenary.support_positions) - 1
-    last = first + plan.width if last is None else last
-    if wcase is None:
-        wcase, _ = sub_case(case, first, last)
-    free_ends = (first > 0, last < n_spans)
-    key = shared_key(wcase) + repr(free_ends)
-    if key not in cache:
-        cache[key] = window_shared(wcase, free_ends, plan.impedance_N_s_m)
-    shared, dofs, z = cache[key]
-    operator, droppers = sim.time_loop_operators(shared)
-    starts, ptr, values = kernels.dropper_columns(operator, dofs, np.full(dofs.size, -1, np.int64),
-                                                  sim.COLUMN_TOLERANCE)
-    system = shared.system
-    run = case.run
-    offset = float(case.catenary.support_positions[first])
-    line = kernels.ContactLine(
-        node_x=system.mesh.node_x.copy(), cw_dof=np.ascontiguousarray(system.contact_wire_dof),
-        cw_static=np.ascontiguousarray(system.contact_wire_static),
-        reference_height=float(system.reference_height), speed=float(run.speed),
-        start_position=0.0, contact_stiffness=float(run.contact_stiffness), moving_force=0.0,
-        column_tolerance=sim.COLUMN_TOLERANCE, moving_load=False, end_dof=dofs, end_impedance=z,
-        end_col_start=starts, end_col_ptr=ptr, end_col_val=values)
-    node_key = np.rint((system.mesh.node_x + offset) * _KEY_SCALE).astype(np.int64)
-    drop = system.droppers
-    dropper_key = node_key[drop.node] * 4 + drop.wire
-    support_key = np.rint((system.mesh.support_x + offset) * _KEY_SCALE).astype(np.int64)
-    return _Window(first, offset, shared, operator, droppers, line, node_key, dropper_key,
-                   support_key)
+class _Builder:
+    """Builds (and reuses) the windows of one pass: a window with the same spans and cut ends
+    as one already built reuses its factor and operators (a line without measured geometry),
+    so that a shift costs a copy of the state, not a sub-case and a factorization."""
+
+    def __init__(self, case: Case, plan: WindowPlan) -> None:
+        self.case = case
+        self.plan = plan
+        self.supports = np.asarray(case.catenary.support_positions, dtype=float)
+        self.n_spans = self.supports.size - 1
+        self.systems: dict[str, tuple[SharedSystem, NDArray[np.int64], NDArray[np.float64]]] = {}
+        self.windows: dict[tuple[Any, ...], tuple[SharedSystem, kernels.LinearOperator,
+                                                 kernels.DropperOps, kernels.ContactLine]] = {}
+        cat = case.catenary
+        self.span_keys: list[str] | None = None
+        if cat.measured_geometry is None:
+            self.span_keys = [span.model_dump_json() for span in cat.expanded_spans]
+
+    def build(self, first: int, wcase: Case | None = None, last: int | None = None) -> _Window:
+        last = first + self.plan.width if last is None else last
+        free_ends = (first > 0, last < self.n_spans)
+        fast = None if self.span_keys is None or wcase is not None else (
+            tuple(self.span_keys[first:last]), free_ends)
+        if fast is None or fast not in self.windows:
+            if wcase is None:
+                wcase, _ = sub_case(self.case, first, last)
+            key = shared_key(wcase) + repr(free_ends)
+            if key not in self.systems:
+                self.systems[key] = window_shared(wcase, free_ends, self.plan.impedance_N_s_m)
+            built = self._operators(*self.systems[key])
+            if fast is not None:
+                self.windows[fast] = built
+        else:
+            built = self.windows[fast]
+        shared, operator, droppers, line = built
+        system = shared.system
+        offset = float(self.supports[first])
+        node_key = np.rint((system.mesh.node_x + offset) * _KEY_SCALE).astype(np.int64)
+        drop = system.droppers
+        dropper_key = node_key[drop.node] * 4 + drop.wire
+        support_key = np.rint((system.mesh.support_x + offset) * _KEY_SCALE).astype(np.int64)
+        return _Window(first, offset, shared, operator, droppers, line, node_key, dropper_key,
+                       support_key)
+
+    def _operators(self, shared: SharedSystem, dofs: NDArray[np.int64], z: NDArray[np.float64]
+                   ) -> tuple[SharedSystem, kernels.LinearOperator, kernels.DropperOps,
+                              kernels.ContactLine]:
+        operator, droppers = sim.time_loop_operators(shared)
+        starts, ptr, values = kernels.dropper_columns(
+            operator, dofs, np.full(dofs.size, -1, np.int64), sim.COLUMN_TOLERANCE)
+        system = shared.system
+        run = self.case.run
+        line = kernels.ContactLine(
+            node_x=system.mesh.node_x.copy(),
+            cw_dof=np.ascontiguousarray(system.contact_wire_dof),
+            cw_static=np.ascontiguousarray(system.contact_wire_static),
+            reference_height=float(system.reference_height), speed=float(run.speed),
+            start_position=0.0, contact_stiffness=float(run.contact_stiffness),
+            moving_force=0.0, column_tolerance=sim.COLUMN_TOLERANCE, moving_load=False,
+            end_dof=dofs, end_impedance=z, end_col_start=starts, end_col_ptr=ptr,
+            end_col_val=values)
+        return shared, operator, droppers, line
 
 
 def _match(keys_to: NDArray[np.int64], keys_from: NDArray[np.int64]
@@ -449,7 +480,7 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
                         f"at most {MAX_RECORDED_SPANS} spans with run.domain = 'window'")
     dt, v, x_s = run.time_step, run.speed, run.start_position
     bounds = plan.step_bounds
-    cache: dict[str, tuple[SharedSystem, NDArray[np.int64], NDArray[np.float64]]] = {}
+    builder = _Builder(case, plan)
 
     # the first window: its static equilibrium with the pantographs is the initial state
     # (on more spans ahead where the sub-case's run needs them: the trailing pantograph must
@@ -460,14 +491,14 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
     while supports[last0] < x1 + 1.0 and last0 < n_spans:
         last0 += 1
     case0, _ = sub_case(case, f0, last0, x_s, min(x1, float(supports[last0]) - 1.0))
-    window0 = _build_window(case, plan, f0, cache, case0, last0)
+    window0 = builder.build(f0, case0, last0)
     prepared0 = sim.prepare(case0, shared=window0.shared)
     points, strip = sim.contact_points(case, run.n_steps)
     state = sim._initial_state(prepared0)
     panto = prepared0.pantograph
     window = window0
     if last0 != f0 + plan.width:
-        window = _build_window(case, plan, f0, cache)
+        window = builder.build(f0)
         state = shift_state(state, window0, window, x_s, points)
 
     # the output: the spans touching the statistics section
@@ -498,7 +529,7 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
         k0, k1 = bounds[j], bounds[j + 1]
         x0 = x_s + v * k0 * dt
         if j > 0:
-            new = _build_window(case, plan, first, cache)
+            new = builder.build(first)
             state = shift_state(state, window, new, x0, points)
             window = new
         line = window.line._replace(start_position=x0 - window.offset_m)
@@ -537,7 +568,7 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
     ds.attrs.update({
         "domain": "window", "case_toml": dump_case(case), "window_spans": plan.width,
         "window_spans_behind": plan.spans_behind, "window_spans_ahead": plan.spans_ahead,
-        "window_shifts": plan.shifts, "window_systems": len(cache),
+        "window_shifts": plan.shifts, "window_systems": len(builder.systems),
         "window_end_impedance_N_s_m": np.asarray(plan.impedance_N_s_m, dtype=float),
         "n_dofs": int(window.system.n_dofs),
     })
