@@ -98,7 +98,7 @@ def long_case(km: float) -> pantocat.Case:
     """EN 50318's line repeated to about ``km`` kilometres, 300 km/h, windowed."""
     case = pantocat.load_case("en50318-2002")
     span = case.catenary.spans[0]
-    n = max(int(round(km * 1000.0 / span.length)), 12)
+    n = max(round(km * 1000.0 / span.length), 12)
     length = n * span.length
     end = length - 240.0
     spans = [{**span.model_dump(mode="json"), "repeat": n}]
@@ -147,13 +147,13 @@ def cost(kms: list[float], repeats: int) -> tuple[list[dict[str, float]], list[d
 
 
 def cost_tables(passes: list[dict[str, float]], realtime: list[dict[str, float]]) -> str:
-    lines = ["| line | pass [m] | shifts | thread CPU [s] | CPU per metre [ms/m] | stepping realtime factor | peak RSS [MB] |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| line | pass [m] | shifts | thread CPU [s] | CPU per metre [ms/m] | "
+             "stepping realtime factor | peak RSS [MB] |", "|---|---|---|---|---|---|---|"]
     for p in passes:
         lines.append(f"| {p['km']:g} km | {p['metres']:.0f} | {p['shifts']} | {p['cpu_s']:.1f} | "
                      f"{p['cpu_ms_per_m']:.2f} | {p['realtime_factor']:.1f} | {p['peak_rss_mb']:.0f} |")
-    lines += ["", "| EN 50318, 300 km/h | best thread CPU, whole run [s] | median [s] | best stepping realtime factor |",
-              "|---|---|---|---|"]
+    lines += ["", "| EN 50318, 300 km/h | best thread CPU, whole run [s] | median [s] | "
+              "best stepping realtime factor |", "|---|---|---|---|"]
     for r in realtime:
         lines.append(f"| {r['domain']} | {r['best_cpu_s']:.2f} | {r['median_cpu_s']:.2f} | "
                      f"{r['best_realtime_factor']:.1f} |")

@@ -16,17 +16,17 @@ from pantocat.signals.statistics import contact_force_statistics
 
 
 def _six_spans(**changes: object) -> pantocat.Case:
-    # the shared small case on six spans, the run over spans 1-3 (two shifts of a 3-span window)
+    # the shared small case on six spans, the run over spans 1-3 (two shifts of a 4-span window)
     return shared_case.case(**{"catenary.spans.0.repeat": 6, "run.end_position": 240.0,
                                "statistics.section": [200.0, 240.0],
-                               "run.window": {"spans_behind": 1, "spans_ahead": 1}, **changes})
+                               "run.window": {"spans_behind": 1, "spans_ahead": 2}, **changes})
 
 
 def test_plan_shifts_one_span_at_each_support() -> None:
     plan = window.window_plan(_six_spans())
-    # behind 1 + the pantograph's span + ahead 1; the run starts at support 1 (span 1 is the
-    # pantograph's: window 0-2) and crosses supports 2 and 3 (windows 1-3 and 2-4)
-    assert plan.width == 3
+    # behind 1 + the pantograph's span + ahead 2; the run starts at support 1 (span 1 is the
+    # pantograph's: window 0-3) and crosses supports 2 and 3 (windows 1-4 and 2-5)
+    assert plan.width == 4
     assert plan.first_spans == (0, 1, 2)
     dt, v = 5e-4, 300.0 / 3.6
     # each shift at the step where the pantograph reaches the support (to one step)
@@ -65,18 +65,18 @@ def test_shift_copies_the_field_by_position_and_brings_new_spans_at_rest() -> No
     for comp in (CW_W, MW_W):
         dof = new.system.dof_of[:, comp]
         has = dof >= 0
-        overlap = has & (x_new <= 180.0 + 1e-9)
-        entering = has & (x_new > 180.0 + 1e-9)
+        overlap = has & (x_new <= 240.0 + 1e-9)
+        entering = has & (x_new > 240.0 + 1e-9)
         # exactly the old values where the windows overlap (copied, not interpolated)
         np.testing.assert_array_equal(moved.u[dof[overlap]], np.sin(x_new[overlap] / 7.0) + comp)
         np.testing.assert_array_equal(moved.v[dof[overlap]], np.cos(x_new[overlap] / 7.0))
         # the entering span at the static configuration (u = 0), at rest
         assert np.all(moved.u[dof[entering]] == 0.0) and np.all(moved.v[dof[entering]] == 0.0)
         assert entering.sum() > 100
-    # the droppers' slack set follows them: window 0's droppers of spans 1-2 are window 1's 0-1
-    per_span = n_d // 3
-    np.testing.assert_array_equal(moved.slack[:2 * per_span], slack[per_span:])
-    assert np.all(moved.slack[2 * per_span:] == 0)
+    # the droppers' slack set follows them: window 0's droppers of spans 1-3 are window 1's 0-2
+    per_span = n_d // 4
+    np.testing.assert_array_equal(moved.slack[:3 * per_span], slack[per_span:])
+    assert np.all(moved.slack[3 * per_span:] == 0)
     np.testing.assert_array_equal(moved.up, state.up)
     # the contact point at 130 m is in window 1's element at 70 m
     assert new.system.mesh.node_x[moved.contact_element[0]] <= 70.0 < new.system.mesh.node_x[
@@ -97,10 +97,17 @@ def test_end_dashpot_absorbs_a_pulse_a_fixed_end_reflects_it() -> None:
 
 
 def test_bad_window_settings_are_case_errors() -> None:
-    with pytest.raises(CaseErrors, match="run.window"):
+    with pytest.raises(CaseErrors, match=r"run\.window"):
         shared_case.case(**{"run.window": {"spans_behind": 0}})
-    with pytest.raises(CaseError, match="run.window"):  # wider than the line's 4 spans
+    with pytest.raises(CaseError, match=r"run\.window"):  # wider than the line's 4 spans
         window.window_plan(shared_case.case(**{"run.domain": "window"}))
+    # too little damping for the window: the full model runs and the result says why
+    weak = _six_spans(**{"run.domain": "window", "catenary.damping.beta": 1e-6,
+                         "run.end_position": 130.0, "statistics.section": [110.0, 130.0]})
+    plan = window.window_plan(weak)
+    assert window.return_decay(weak, plan) < window.MIN_RETURN_DECAY
+    ds = pantocat.simulate(weak)
+    assert ds.attrs["domain"] == "full" and "damping" in ds.attrs["domain_reason"]
     sensors = [{"name": "s", "position": 200.0, "wire": "contact"}]
     with pytest.raises(CaseError, match="sensors"):
         window.simulate_window(_six_spans(sensors=sensors))
@@ -108,6 +115,9 @@ def test_bad_window_settings_are_case_errors() -> None:
 
 def test_window_result_has_the_full_layout_in_line_coordinates() -> None:
     case = _six_spans(**{"run.domain": "window"})
+    # enough damping: a shift's disturbance decays by 0.46 e-folds before it is back (2 spans
+    # ahead, 0.58 s at c + v, 0.80 1/s at 20 Hz)
+    assert window.return_decay(case, window.window_plan(case)) == pytest.approx(0.46, abs=0.01)
     ds = pantocat.simulate(case)
     assert ds.attrs["domain"] == "window" and ds.attrs["window_shifts"] == 2
     assert ds["position"].values[0] == pytest.approx(60.0)

@@ -22,15 +22,18 @@ the droppers make the real line dispersive, so some of the wave still reflects: 
 
 Window size (:func:`window_plan`). The quasi-static uplift around a pantograph spreads over about
 two spans (``pantocat.dynamics.domain.MARGIN_SPANS``: an anchored end one span away moved σ by
-7 %), so at least two whole spans beyond each pantograph's span; ahead, the pantograph is
-anywhere in its span, so the default is ``spans_ahead = MARGIN_SPANS + 1`` and likewise behind.
-What reflects at the absorbing ends is small; the reflection of a wave sent ahead meets the
-leading pantograph after ``2 A c / (c² - v²)`` (A the distance to the front end), which with
-the derived window is a second or more: the residual echo is damped by then.
+7 %), so at least two whole spans beyond each pantograph's span, plus one because the
+pantograph may be anywhere in its span: ``spans_behind = 3``; ahead one more
+(``spans_ahead = 4``), because what a shift disturbs at the front end (the entering span at
+rest against the moving field, the old end's dashpot gone) comes back to the pantograph at
+c + v, while what the rear cut disturbs chases it at c - v. The window is refused (the full
+model runs, ``domain_reason`` says why) where the damping at the filter's cut-off cannot take
+that disturbance down on its way back (:func:`return_decay` below :data:`MIN_RETURN_DECAY`).
 
 Limits: one tension section (no overlap: the window falls back to the full model and says so),
 no virtual sensors, and the statistics section at most :data:`MAX_RECORDED_SPANS` spans (support
-uplift and dropper forces are recorded there only).
+uplift and dropper forces are recorded there only). The error against the full model does not
+fall steadily with the window's size (each shift disturbs the ends; docs/numerics.md).
 """
 
 from __future__ import annotations
@@ -48,7 +51,14 @@ from numpy.typing import NDArray
 
 from pantocat.dynamics import _kernels as kernels
 from pantocat.dynamics import simulate as sim  # imports this module: attributes used at run time
-from pantocat.dynamics.domain import MARGIN_SPANS, DomainReport, shift_result, trim_case
+from pantocat.dynamics.domain import (
+    MARGIN_SPANS,
+    DomainReport,
+    decay_rate,
+    group_speed,
+    shift_result,
+    trim_case,
+)
 from pantocat.errors import CaseError, SimulationError
 from pantocat.fem.assembly import wire_triplets
 from pantocat.fem.banded import band_from_triplets, cholesky, pad_band
@@ -60,8 +70,10 @@ from pantocat.system.build import build_system
 from pantocat.system.integrators import IntegratorCoefficients
 from pantocat.system.shared import SharedSystem, shared_key
 
-DEFAULT_SPANS_AHEAD = MARGIN_SPANS + 1
-"""Whole spans ahead of the leading pantograph's span (it may be anywhere in its span)."""
+DEFAULT_SPANS_AHEAD = MARGIN_SPANS + 2
+"""Whole spans ahead of the leading pantograph's span: the margin, one because the pantograph
+may be anywhere in its span, and one because what a shift disturbs at the front end comes back
+at c + v (behind: at c - v, slower and so more damped on the way)."""
 
 DEFAULT_SPANS_BEHIND = MARGIN_SPANS + 1
 """Whole spans behind the trailing pantograph's span."""
@@ -154,7 +166,7 @@ def window_plan(case: Case) -> WindowPlan:
     supports = np.asarray(cat.support_positions, dtype=float)
     n_spans = supports.size - 1
     d_max = float(case.train.pantograph_distances[-1])
-    between = int(math.ceil(d_max / float(min(cat.span_lengths)) - 1e-9))
+    between = math.ceil(d_max / float(min(cat.span_lengths)) - 1e-9)
     width = behind + between + 1 + ahead
     if width > n_spans:
         raise CaseError("run.window", f"{width} spans",
@@ -174,7 +186,7 @@ def window_plan(case: Case) -> WindowPlan:
     for x_sup in supports[1:-1]:
         if x_sup <= x_s + 1e-9:
             continue
-        k = int(round((x_sup - x_s) / (v * dt) / every)) * every
+        k = round((x_sup - x_s) / (v * dt) / every) * every
         if k >= n_steps:
             break
         f = first_span(float(x_sup))
@@ -415,10 +427,62 @@ def shift_state(state: kernels.State, old: _Window, new: _Window, x_ref_m: float
                              for x, w in zip(positions, points.wire, strict=True)]))
 
 
-def _refuse_reason(case: Case) -> str | None:
+MIN_RETURN_DECAY = 0.3
+"""Least σ(f_cut) τ_back of an accepted window: what a shift disturbs at the front end must
+decay by this many e-folds at the filter's cut-off before it is back at the pantograph
+(measured: EN 50318 0.6-0.75 meets 1 %; Fokstua, β = 6e-6 s, 0.07 misses it by 3-13 %)."""
+
+
+def return_decay(case: Case, plan: WindowPlan) -> float:
+    """σ(f_cut) τ_back [-]: the decay at the filter cut-off f_cut (Rayleigh, α/2 + β ω²/2) over
+    the time ``spans_ahead L / (c + v)`` a disturbance of the front end needs to come back to
+    the leading pantograph (c the fastest group speed, as in :mod:`pantocat.dynamics.domain`).
+
+    Parameters
+    ----------
+    case
+        The case.
+    plan
+        Its window (:func:`window_plan`).
+
+    Returns
+    -------
+    float
+        The number of e-folds [-].
+    """
+    cat = case.catenary
+    f_cut = case.statistics.filter_cutoff
+    c = max(group_speed(cat.contact_wire, f_cut), group_speed(cat.messenger_wire, f_cut),
+            cat.contact_wire.wave_speed, cat.messenger_wire.wave_speed)
+    back = plan.spans_ahead * float(max(cat.span_lengths)) / (c + case.run.speed)
+    return decay_rate(cat.damping.alpha, cat.damping.beta, f_cut) * back
+
+
+def refuse_reason(case: Case, plan: WindowPlan) -> str | None:
+    """Why the window would not meet the full model to 1 % on ``case`` (None: it runs).
+
+    Parameters
+    ----------
+    case
+        The case.
+    plan
+        Its window (:func:`window_plan`).
+
+    Returns
+    -------
+    str or None
+        The reason (an overlap; too little damping, :func:`return_decay` below
+        :data:`MIN_RETURN_DECAY`), or None.
+    """
     if case.catenary.overlap is not None:
         return ("the moving window runs on one tension section (its cut ends need the wires "
                 "continuous); the full line was simulated for this overlap")
+    decay = return_decay(case, plan)
+    if decay < MIN_RETURN_DECAY:
+        return (f"too little damping for the moving window: a shift's disturbance decays by "
+                f"{decay:.2f} e-folds at {case.statistics.filter_cutoff:g} Hz before it is "
+                f"back at the pantograph (at least {MIN_RETURN_DECAY:g}); the full line was "
+                "simulated")
     return None
 
 
@@ -454,17 +518,17 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
     SimulationError
         When the solution diverges.
     """
-    from_full = _refuse_reason(case)
+    if case.sensors:
+        raise CaseError("sensors", f"{len(case.sensors)} sensors",
+                        "none with run.domain = 'window' (use 'full' or 'trimmed')")
+    plan = window_plan(case)
+    from_full = refuse_reason(case, plan)
     if from_full is not None:
         prepared = sim.prepare(case)
         ds = sim.to_dataset(prepared, *sim.integrate(prepared, progress))
         ds.attrs.update({"domain": "full", "domain_reason": from_full,
                          "case_toml": dump_case(case)})
         return ds
-    if case.sensors:
-        raise CaseError("sensors", f"{len(case.sensors)} sensors",
-                        "none with run.domain = 'window' (use 'full' or 'trimmed')")
-    plan = window_plan(case)
     run = case.run
     supports = np.asarray(case.catenary.support_positions, dtype=float)
     n_spans = supports.size - 1
@@ -652,7 +716,7 @@ def reflection_test(wire: Wire | None = None, length_m: float = 120.0,
         raise ValueError(f"end must be 'dashpot' or 'fixed', got {end!r}")
     if wire is None:
         wire = Wire(tension=20000.0, mass_per_length=1.35, bending_stiffness=195.0)
-    n_el = int(round(length_m / element_m))
+    n_el = round(length_m / element_m)
     node_x = np.linspace(0.0, length_m, n_el + 1)
     n_nodes = node_x.size
     full = np.arange(2 * n_nodes)
@@ -710,8 +774,9 @@ def reflection_test(wire: Wire | None = None, length_m: float = 120.0,
     u, v = u_full[keep].copy(), v_full[keep].copy()
     mass_full = _dense(mass)
     k_full = _dense(stiffness)
-    a = np.linalg.solve(mass_full, -k_full @ u)  # the wire's acceleration of the initial state
-    n_steps = int(round((length_m / c) / time_step_s))  # to the end and back to the middle
+    # the wire's acceleration of the initial state
+    a = np.asarray(np.linalg.solve(mass_full, -k_full @ u), dtype=np.float64)
+    n_steps = round((length_m / c) / time_step_s)  # to the end and back to the middle
     state = kernels.State(
         u=u, v=v, a=a, up=np.zeros(1), vp=np.zeros(1), ap=np.zeros(1), slack_force=empty_f.copy(),
         slack=np.zeros(0, dtype=np.int8), scalars=np.zeros(1), contact_force=np.zeros(1),
