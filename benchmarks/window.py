@@ -12,8 +12,13 @@ spans before that) with the window, each in a subprocess, and prints the thread 
 simulated metre, the stepping's realtime factor and the peak resident memory (``ru_maxrss``);
 then EN 50318 (20 spans) at 300 km/h full and windowed, interleaved, best of ``--repeats``.
 
-``--reflection`` prints the end dashpot's reflection on a plain wire (:mod:`pantocat.dynamics.window`,
-``reflection_test``).
+``--force-window B A`` runs ``--accuracy`` with B spans behind and A ahead and the damping rule
+off (what a refused case would give); ``--cases`` picks catalog names.
+
+``--reflection`` prints the end dashpot's reflection on a plain wire
+(:func:`pantocat.dynamics.window.reflection_test`). ``--sizes B A [B A ...]`` compares windows
+of B spans behind and A ahead with the full model on EN 50318 extended to 36 spans at 250 km/h
+(statistics 1200-1320 m, far from the line's ends, so that every window really moves).
 
 The tables of docs/numerics.md "Moving window" are this script's output (machine stated there;
 run under ``nice``: thread CPU time, not wall time, is the measure on a shared machine).
@@ -32,6 +37,9 @@ import time
 
 import pantocat
 from pantocat.catalog import get
+from pantocat.dynamics import window
+from pantocat.dynamics.window import reflection_test
+from pantocat.model.catenary import Wire
 from pantocat.model.pantograph import Pantograph
 from pantocat.signals.statistics import contact_force_statistics
 
@@ -56,14 +64,22 @@ def _case(name: str, changes: dict[str, object]) -> pantocat.Case:
     return pantocat.replace(case, changes) if changes else case
 
 
-def accuracy() -> list[dict[str, object]]:
-    """Full against window on every acceptance case."""
+def accuracy(force: list[int] | None = None, names: list[str] | None = None
+             ) -> list[dict[str, object]]:
+    """Full against window on every acceptance case (``force``: spans behind and ahead, and
+    the damping rule switched off, to see what a refused window would give)."""
     rows = []
+    if force is not None:
+        window.MIN_RETURN_DECAY = 0.0
     for name, changes, label in CASES:
+        if names and name not in names:
+            continue
         case = _case(name, changes)
         out = {}
         for domain in ("full", "window"):
-            variant = pantocat.replace(case, {"run.domain": domain})
+            more: dict[str, object] = {} if force is None or domain == "full" else {
+                "run.window": {"spans_behind": force[0], "spans_ahead": force[1]}}
+            variant = pantocat.replace(case, {"run.domain": domain, **more})
             t0 = time.thread_time()
             ds = pantocat.simulate(variant)
             cpu = time.thread_time() - t0
@@ -160,11 +176,68 @@ def cost_tables(passes: list[dict[str, float]], realtime: list[dict[str, float]]
     return "\n".join(lines)
 
 
+def reflection_table() -> str:
+    """The end dashpot's reflection on a plain wire, against an anchored end."""
+    lines = ["| wire | end | pulse σ [m] | ~frequency [Hz] | reflected energy | amplitude |",
+             "|---|---|---|---|---|---|"]
+    cw = pantocat.load_case("en50318-2002").catenary.contact_wire
+    string = Wire(tension=cw.tension, mass_per_length=cw.mass_per_length, bending_stiffness=0.0)
+    rows = [("EN 50318 contact wire (EI 195 N m²)", cw, end, width)
+            for width in (1.0, 2.0, 5.0) for end in ("dashpot", "fixed")]
+    rows.append(("the same, no bending (a string)", string, "dashpot", 2.0))
+    for label, wire, end, width in rows:
+        r = reflection_test(wire=wire, end=end, pulse_width_m=width)
+        lines.append(f"| {label} | {end} | {width:g} | {r['frequency_hz']:.1f} | "
+                     f"{r['energy_ratio']:.2e} | {r['reflection']:.2e} |")
+    return "\n".join(lines)
+
+
+def long_en50318(speed_kmh: float = 250.0, spans: int = 36) -> pantocat.Case:
+    """EN 50318 on ``spans`` spans, the run from 240 m to 1500 m, statistics 1200-1320 m."""
+    case = pantocat.load_case("en50318-2002")
+    span = case.catenary.spans[0].model_dump(mode="json")
+    return pantocat.replace(case, {"catenary.spans": [{**span, "repeat": spans}],
+                                   "run.speed_kmh": speed_kmh, "run.end_position": 1500.0,
+                                   "statistics.section": [1200.0, 1320.0]})
+
+
+def sizes(pairs: list[int]) -> list[dict[str, object]]:
+    """Window sizes (spans behind, ahead) against the full model on :func:`long_en50318`."""
+    case = long_en50318()
+    full = contact_force_statistics(pantocat.simulate(case), case.statistics)
+    rows = []
+    for behind, ahead in zip(pairs[0::2], pairs[1::2], strict=True):
+        variant = pantocat.replace(case, {"run.domain": "window", "run.window": {
+            "spans_behind": behind, "spans_ahead": ahead}})
+        t0 = time.thread_time()
+        win = contact_force_statistics(pantocat.simulate(variant), case.statistics)
+        cpu = time.thread_time() - t0
+        rows.append({"behind": behind, "ahead": ahead, "cpu_s": cpu, **{
+            f: abs(getattr(win, f) - getattr(full, f)) / abs(getattr(full, f)) * 100.0
+            for f in FIELDS}})
+        print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    return rows
+
+
+def sizes_table(rows: list[dict[str, object]]) -> str:
+    lines = ["| behind | ahead | mean | σ | max | min | uplift | thread CPU [s] |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        diffs = " | ".join(f"{float(r[f]):.3f} %" for f in FIELDS)  # type: ignore[arg-type]
+        lines.append(f"| {r['behind']} | {r['ahead']} | {diffs} | {float(r['cpu_s']):.1f} |")  # type: ignore[arg-type]
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--accuracy", action="store_true")
     parser.add_argument("--cost", action="store_true")
     parser.add_argument("--reflection", action="store_true")
+    parser.add_argument("--force-window", type=int, nargs=2, default=None,
+                        help="--accuracy with this window (behind, ahead), the damping rule off")
+    parser.add_argument("--cases", nargs="+", default=None, help="--accuracy on these only")
+    parser.add_argument("--sizes", type=int, nargs="+", default=None,
+                        help="spans behind and ahead, in pairs (e.g. 2 2 3 3 3 4)")
     parser.add_argument("--km", type=float, nargs="+", default=[1.0, 10.0, 50.0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--one-pass", type=float, default=None, help=argparse.SUPPRESS)
@@ -173,12 +246,13 @@ def main() -> None:
         print(json.dumps(one_pass(args.one_pass)))
         return
     if args.reflection:
-        from pantocat.dynamics.window import reflection_test
-        print(json.dumps(reflection_test(), indent=1))
+        print(reflection_table())
+    if args.sizes:
+        print(sizes_table(sizes(args.sizes)))
     if args.cost:
         print(cost_tables(*cost(args.km, args.repeats)))
-    if args.accuracy or not (args.cost or args.reflection):
-        print(accuracy_table(accuracy()))
+    if args.accuracy or not (args.cost or args.reflection or args.sizes):
+        print(accuracy_table(accuracy(args.force_window, args.cases)))
 
 
 if __name__ == "__main__":
