@@ -8,7 +8,8 @@ time of each whole run (statics and output included).
 
 ``--cost`` runs passes over 1, 10 and 50 km of a repeated EN 50318 line (the catalog line with
 ``repeat`` raised, 300 km/h, from 240 m to 240 m before the end, statistics over the last two
-spans before that) with the window, each in a subprocess, and prints the thread CPU time per
+spans before that) with the window, each in a subprocess after a short warm-up pass (Numba's
+cache loaded), and prints the thread CPU time per
 simulated metre, the stepping's realtime factor and the peak resident memory (``ru_maxrss``);
 then EN 50318 (20 spans) at 300 km/h full and windowed, interleaved, best of ``--repeats``.
 
@@ -124,7 +125,11 @@ def long_case(km: float) -> pantocat.Case:
 
 
 def one_pass(km: float) -> dict[str, float]:
-    """One windowed pass (run in a subprocess by :func:`cost`)."""
+    """One windowed pass (run in a subprocess by :func:`cost`), after a short one that loads
+    the compiled kernels from Numba's cache (a once-per-process cost of about 1 s)."""
+    warm = long_case(1.0)
+    pantocat.simulate(pantocat.replace(warm, {"run.end_position": 400.0,
+                                              "statistics.section": [300.0, 400.0]}))
     case = long_case(km)
     t0 = time.thread_time()
     ds = pantocat.simulate(case)
