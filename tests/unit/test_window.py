@@ -126,3 +126,18 @@ def test_window_result_has_the_full_layout_in_line_coordinates() -> None:
     assert np.allclose(np.diff(ds["time"].values), 5e-4, rtol=1e-9)
     stats = contact_force_statistics(ds, case.statistics)
     assert 50.0 < stats.mean_N < 200.0  # a plausible force, the full model's in the slow test
+
+
+def test_window_on_a_measured_geometry_meets_the_full_model() -> None:
+    # a wavy measured contact-wire height (±10 mm): every window is form-found on its own
+    x = np.linspace(0.0, 360.0, 73)
+    geometry = {"position": x.tolist(), "height": (5.3 + 0.01 * np.sin(x / 13.0)).tolist()}
+    case = _six_spans(**{"catenary.measured_geometry": geometry, "run.domain": "window"})
+    win = pantocat.simulate(case)
+    assert win.attrs["domain"] == "window" and win.attrs["window_systems"] >= 2
+    full = pantocat.simulate(pantocat.replace(case, {"run.domain": "full"}))
+    a = contact_force_statistics(full, case.statistics)
+    b = contact_force_statistics(win, case.statistics)
+    for field in ("mean_N", "std_N", "max_N", "min_N", "max_uplift_support_mm"):
+        # the acceptance, 1 % of the full model (the reference)
+        assert getattr(b, field) == pytest.approx(getattr(a, field), rel=0.01), field
