@@ -209,7 +209,8 @@ def long_en50318(speed_kmh: float = 250.0, spans: int = 36) -> pantocat.Case:
 def sizes(pairs: list[int]) -> list[dict[str, object]]:
     """Window sizes (spans behind, ahead) against the full model on :func:`long_en50318`."""
     case = long_en50318()
-    full = contact_force_statistics(pantocat.simulate(case), case.statistics)
+    full = contact_force_statistics(
+        pantocat.simulate(pantocat.replace(case, {"run.domain": "full"})), case.statistics)
     rows = []
     for behind, ahead in zip(pairs[0::2], pairs[1::2], strict=True):
         variant = pantocat.replace(case, {"run.domain": "window", "run.window": {

@@ -71,12 +71,13 @@ class RunSettings(FrozenModel):
         ge=-1 / 3, le=0,
     )
     domain: Literal["full", "trimmed", "window"] | None = quantity(
-        None, unit="-", description="Simulated line: 'full' (the default when unset) the whole "
-        "catenary; 'trimmed' only the whole spans the statistics can feel and the pass stopped "
-        "just after the section (pantocat.dynamics.domain, docs/numerics.md); 'window' a window "
-        "of a few spans travelling with the pantographs, with absorbing cut ends "
-        "(pantocat.dynamics.window); results keep the original positions and report the trim "
-        "in their domain_* (window_*) attributes.")
+        None, unit="-", description="Simulated line: 'trimmed' (the default when unset) only "
+        "the whole spans the statistics can feel, the pass stopped just after the section "
+        "(pantocat.dynamics.domain, docs/numerics.md); 'full' the whole catenary; 'window' a "
+        "window of a few spans travelling with the pantographs, with absorbing cut ends "
+        "(pantocat.dynamics.window). Results keep the original positions and say what was "
+        "trimmed in their domain_* (window_*) attributes; the runs of a batch or a campaign's "
+        "design point share one kept range.")
     window: WindowSettings | None = quantity(
         None, unit="-", description="Spans of the moving window (run.domain = 'window'); "
         "default: derived.")
