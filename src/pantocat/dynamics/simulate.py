@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from pantocat import __version__
 from pantocat.dynamics import _kernels as kernels
+from pantocat.dynamics import window as _window
 from pantocat.dynamics.conventions import add_static_geometry, apply_conventions
 from pantocat.dynamics.domain import shift_result, trim_case, trimmed_domain
 from pantocat.dynamics.feasibility import check_runnable
@@ -851,6 +852,8 @@ def simulate(case: Case, progress: Callable[[int, int], None] | None = None,
             "domain": "full", "domain_reason": "a moving force runs on the full line"})
     if domain == "trimmed":
         return _simulate_trimmed(case, progress)
+    if domain == "window":  # pantocat.dynamics.window
+        return _window.simulate_window(case, progress)
     return _simulate_full(case, progress, None, {"domain": "full",
                                                  "domain_reason": "run.domain = 'full'"})
 
