@@ -51,6 +51,7 @@ def main() -> str:
         point_case,
         run_campaign,
     )
+    from pantocat.dynamics.domain import trimmed_domain
 
     campaign, base = load_campaign(CAMPAIGN)
     if args.samples is not None:
@@ -68,7 +69,13 @@ def main() -> str:
     stepping = sum(r["wall_s"] for r in rows)
     point = campaign.design_points[0]
     case = point_case(base, point).run
-    simulated = runs * case.n_steps * case.time_step
+    # the seconds actually integrated: the trimmed pass where the domain rule shortens it
+    # (run.domain unset, the default), else the requested one
+    domain = trimmed_domain(point_case(base, point))
+    end = (min(domain.end_position_m, case.end_position)
+           if base.run.domain != "full" and domain.trimmed else case.end_position)
+    pass_s = (end - case.start_position) / (case.speed_kmh / 3.6)
+    simulated = runs * pass_s
     entry = report[point.name]
     keys = ("S1", "S2", "S3", "Min3", "Max3", "M3", "Mnom")
     summary = "\n".join([
@@ -85,7 +92,8 @@ def main() -> str:
         f"`pantocat campaign {CAMPAIGN.relative_to(ROOT)}`: {campaign.samples} EN 50318 "
         f"catenaries with SIA's level-{campaign.irregularity.level} installation errors "
         f"(plus the nominal run), {case.speed_kmh:g} km/h, dt {case.time_step * 1e3:g} ms, "
-        f"{case.end_position - case.start_position:g} m pass, {args.workers} local processes, "
+        f"{case.end_position - case.start_position:g} m pass ({pass_s:.2f} s integrated per run: "
+        f"{domain.reason}), {args.workers} local processes, "
         "end to end (installation errors, statics, time stepping, statistics, rows and signals "
         "written).\n\n"
         "| runs | wall [s] | runs per minute | realtime factor | per run, in its process [s] "
