@@ -1,0 +1,143 @@
+"""The moving window (pantocat.dynamics.window): plan, state shift, end dashpots, bad settings."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shared_case
+
+import pantocat
+from pantocat.dynamics import _kernels as kernels
+from pantocat.dynamics import window
+from pantocat.errors import CaseError, CaseErrors
+from pantocat.fem.mesh import CW_W, MW_W
+from pantocat.model.catenary import Wire
+from pantocat.signals.statistics import contact_force_statistics
+
+
+def _six_spans(**changes: object) -> pantocat.Case:
+    # the shared small case on six spans, the run over spans 1-3 (two shifts of a 4-span window)
+    return shared_case.case(**{"catenary.spans.0.repeat": 6, "run.end_position": 240.0,
+                               "statistics.section": [200.0, 240.0],
+                               "run.window": {"spans_behind": 1, "spans_ahead": 2}, **changes})
+
+
+def test_plan_shifts_one_span_at_each_support() -> None:
+    plan = window.window_plan(_six_spans())
+    # behind 1 + the pantograph's span + ahead 2; the run starts at support 1 (span 1 is the
+    # pantograph's: window 0-3) and crosses supports 2 and 3 (windows 1-4 and 2-5)
+    assert plan.width == 4
+    assert plan.first_spans == (0, 1, 2)
+    dt, v = 5e-4, 300.0 / 3.6
+    # each shift at the step where the pantograph reaches the support (to one step)
+    assert plan.step_bounds[1] == pytest.approx(60.0 / (v * dt), abs=1.0)
+    assert plan.step_bounds[2] == pytest.approx(120.0 / (v * dt), abs=1.0)
+    # the string impedance sqrt(T rhoA) of EN 50318's wires (20 kN, 1.35 kg/m; 16 kN, 1.07 kg/m)
+    assert plan.impedance_N_s_m == pytest.approx((np.sqrt(20000 * 1.35), np.sqrt(16000 * 1.07)),
+                                                 rel=1e-12)
+
+
+def test_shift_copies_the_field_by_position_and_brings_new_spans_at_rest() -> None:
+    case = _six_spans()
+    plan = window.window_plan(case)
+    builder = window._Builder(case, plan)
+    old, new = builder.build(0), builder.build(1)
+    # a known field of the line position x: u = sin(x / 7) on every DOF, v = cos, a = x / 100
+    x_old = old.system.mesh.node_x  # window 0 starts at the line's first support
+    n = old.system.n_dofs
+    u, v, a = np.zeros(n), np.zeros(n), np.zeros(n)
+    for comp in range(old.system.dof_of.shape[1]):
+        dof = old.system.dof_of[:, comp]
+        has = dof >= 0
+        u[dof[has]] = np.sin(x_old[has] / 7.0) + comp
+        v[dof[has]] = np.cos(x_old[has] / 7.0)
+        a[dof[has]] = x_old[has] / 100.0
+    n_d = old.droppers.mw_dof.size
+    slack = (np.arange(n_d) % 3 == 0).astype(np.int8)
+    points, _ = pantocat.dynamics.simulate.contact_points(case, 1)
+    state = kernels.State(
+        u=u, v=v, a=a, up=np.arange(3.0), vp=np.ones(3), ap=np.zeros(3),
+        slack_force=np.where(slack == 1, -5.0, 0.0), slack=slack, scalars=np.zeros(1),
+        contact_force=np.array([120.0]), contact_active=np.ones(1, dtype=np.int64),
+        contact_element=np.zeros(1, dtype=np.int64), prev_shape=np.zeros((1, 4)))
+    moved = window.shift_state(state, old, new, 130.0, points)
+    x_new = new.system.mesh.node_x + 60.0  # window 1 starts at support 1 (60 m)
+    for comp in (CW_W, MW_W):
+        dof = new.system.dof_of[:, comp]
+        has = dof >= 0
+        overlap = has & (x_new <= 240.0 + 1e-9)
+        entering = has & (x_new > 240.0 + 1e-9)
+        # exactly the old values where the windows overlap (copied, not interpolated)
+        np.testing.assert_array_equal(moved.u[dof[overlap]], np.sin(x_new[overlap] / 7.0) + comp)
+        np.testing.assert_array_equal(moved.v[dof[overlap]], np.cos(x_new[overlap] / 7.0))
+        # the entering span at the static configuration (u = 0), at rest
+        assert np.all(moved.u[dof[entering]] == 0.0) and np.all(moved.v[dof[entering]] == 0.0)
+        assert entering.sum() > 100
+    # the droppers' slack set follows them: window 0's droppers of spans 1-3 are window 1's 0-2
+    per_span = n_d // 4
+    np.testing.assert_array_equal(moved.slack[:3 * per_span], slack[per_span:])
+    assert np.all(moved.slack[3 * per_span:] == 0)
+    np.testing.assert_array_equal(moved.up, state.up)
+    # the contact point at 130 m is in window 1's element at 70 m
+    assert new.system.mesh.node_x[moved.contact_element[0]] <= 70.0 < new.system.mesh.node_x[
+        moved.contact_element[0] + 1]
+
+
+def test_end_dashpot_absorbs_a_pulse_a_fixed_end_reflects_it() -> None:
+    # a fixed end sends the whole energy back (Newmark's average acceleration conserves it)
+    fixed = window.reflection_test(end="fixed")
+    assert fixed["energy_ratio"] == pytest.approx(1.0, abs=1e-9)
+    # a plain string (no bending): sqrt(T rhoA) is its exact end impedance; what is left is the
+    # discretization's (measured 3.6e-6 in amplitude, bound 1e-4)
+    string = window.reflection_test(wire=Wire(tension=2e4, mass_per_length=1.35,
+                                              bending_stiffness=0.0))
+    assert string["reflection"] < 1e-4
+    # EN 50318's contact wire with its bending stiffness at ~10 Hz: measured 0.17 %, bound 1 %
+    assert window.reflection_test(pulse_width_m=2.0)["reflection"] < 0.01
+
+
+def test_bad_window_settings_are_case_errors() -> None:
+    with pytest.raises(CaseErrors, match=r"run\.window"):
+        shared_case.case(**{"run.window": {"spans_behind": 0}})
+    with pytest.raises(CaseError, match=r"run\.window"):  # wider than the line's 4 spans
+        window.window_plan(shared_case.case(**{"run.domain": "window"}))
+    # too little damping for the window: the full model runs and the result says why
+    weak = _six_spans(**{"run.domain": "window", "catenary.damping.beta": 1e-6,
+                         "run.end_position": 130.0, "statistics.section": [110.0, 130.0]})
+    plan = window.window_plan(weak)
+    assert window.return_decay(weak, plan) < window.MIN_RETURN_DECAY
+    ds = pantocat.simulate(weak)
+    assert ds.attrs["domain"] == "full" and "damping" in ds.attrs["domain_reason"]
+    sensors = [{"name": "s", "position": 200.0, "wire": "contact"}]
+    with pytest.raises(CaseError, match="sensors"):
+        window.simulate_window(_six_spans(sensors=sensors))
+
+
+def test_window_result_has_the_full_layout_in_line_coordinates() -> None:
+    case = _six_spans(**{"run.domain": "window"})
+    # enough damping: a shift's disturbance decays by 0.46 e-folds before it is back (2 spans
+    # ahead, 0.58 s at c + v, 0.80 1/s at 20 Hz)
+    assert window.return_decay(case, window.window_plan(case)) == pytest.approx(0.46, abs=0.01)
+    ds = pantocat.simulate(case)
+    assert ds.attrs["domain"] == "window" and ds.attrs["window_shifts"] == 2
+    assert ds["position"].values[0] == pytest.approx(60.0)
+    assert ds["position"].values[-1] == pytest.approx(240.0, abs=0.1)
+    # the recorded time is uniform across the shifts (one time step)
+    assert np.allclose(np.diff(ds["time"].values), 5e-4, rtol=1e-9)
+    stats = contact_force_statistics(ds, case.statistics)
+    assert 50.0 < stats.mean_N < 200.0  # a plausible force, the full model's in the slow test
+
+
+def test_window_on_a_measured_geometry_meets_the_full_model() -> None:
+    # a wavy measured contact-wire height (±10 mm): every window is form-found on its own
+    x = np.linspace(0.0, 360.0, 73)
+    geometry = {"position": x.tolist(), "height": (5.3 + 0.01 * np.sin(x / 13.0)).tolist()}
+    case = _six_spans(**{"catenary.measured_geometry": geometry, "run.domain": "window"})
+    win = pantocat.simulate(case)
+    assert win.attrs["domain"] == "window" and win.attrs["window_systems"] >= 2
+    full = pantocat.simulate(pantocat.replace(case, {"run.domain": "full"}))
+    a = contact_force_statistics(full, case.statistics)
+    b = contact_force_statistics(win, case.statistics)
+    for field in ("mean_N", "std_N", "max_N", "min_N", "max_uplift_support_mm"):
+        # the issue's acceptance, 1 % of the full model (the reference)
+        assert getattr(b, field) == pytest.approx(getattr(a, field), rel=0.01), field
