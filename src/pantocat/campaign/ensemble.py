@@ -19,7 +19,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, NamedTuple, Protocol
+from typing import Any, Protocol
 
 import xarray as xr
 
@@ -112,7 +112,8 @@ class _Job:
     index: int
 
 
-class PreparedSample(NamedTuple):
+@dataclass(frozen=True)
+class PreparedSample:
     """A sample drawn and prepared on the CPU, ready to be stepped on the device."""
 
     inputs: SampleInputs
@@ -187,7 +188,7 @@ def run_ensemble(campaign: Campaign, base: Case, tasks: Sequence[Any], stepper: 
                 outcome = prepare_sample(_Job(campaign_json, base_json, point.name, first.index))
                 prepared[first.index] = outcome
                 if not isinstance(outcome, Exception):
-                    size = max(1, stepper.batch_size(outcome[1]))
+                    size = max(1, stepper.batch_size(outcome.run))
                 batch, pending = pending[:max(size, 1)], pending[max(size, 1):]
             else:
                 batch, pending = pending[:size], pending[size:]
@@ -207,7 +208,7 @@ def run_ensemble(campaign: Campaign, base: Case, tasks: Sequence[Any], stepper: 
             results: dict[int, tuple[kernels.Recorder, float] | Exception] = {}
             if ready:
                 try:
-                    outcomes = stepper.run([o[1] for _, o in ready])
+                    outcomes = stepper.run([o.run for _, o in ready])
                 except Exception as exc:  # the whole batch fails: its rows say why
                     outcomes = [exc] * len(ready)
                 results = {i: out for (i, _), out in zip(ready, outcomes, strict=True)}
