@@ -196,6 +196,34 @@ def realtime(rounds: int = 5, speed_kmh: float = 300.0) -> str:
         best, median = min(times[name]), statistics.median(times[name])
         lines.append(f"| {name} | {prepared.n_steps} | {best / prepared.n_steps * 1e6:.0f} | "
                      f"{best:.2f} / {median:.2f} | {pass_s / best:.2f} / {pass_s / median:.2f} |")
+    return "\n".join(lines) + "\n\n" + whole_runs(case, rounds, pass_s)
+
+
+def whole_runs(case: Case, rounds: int, pass_s: float) -> str:
+    """The three domains end to end: ``pantocat.simulate`` of the case with ``run.domain`` =
+    full, trimmed (the default) and window, thread CPU time of the whole call (statics,
+    factorization, the window's shifts, the result dataset; compilation excluded by a warm-up),
+    interleaved."""
+    cases = {domain: pantocat.replace(case, {"run.domain": domain})
+             for domain in ("full", "trimmed", "window")}
+    times: dict[str, list[float]] = {name: [] for name in cases}
+    for c in cases.values():
+        pantocat.simulate(c)  # warm-up: compilation or cache load
+    for _ in range(rounds):
+        for name, c in cases.items():
+            start = time.thread_time()
+            pantocat.simulate(c)
+            times[name].append(time.thread_time() - start)
+            print(name, f"{times[name][-1]:.3f} s (whole run)", flush=True)
+    lines = [f"Whole runs (`pantocat.simulate`, set-up and output included), thread CPU time, "
+             f"{rounds} rounds interleaved; realtime factor = the requested pass "
+             f"({pass_s:.2f} s) over the CPU time:", "",
+             "| run.domain | CPU [s] best / median | realtime factor best / median |",
+             "|---|---|---|"]
+    for name in cases:
+        best, median = min(times[name]), statistics.median(times[name])
+        lines.append(f"| {name} | {best:.2f} / {median:.2f} | {pass_s / best:.2f} / "
+                     f"{pass_s / median:.2f} |")
     return "\n".join(lines) + "\n"
 
 

@@ -218,3 +218,19 @@ def test_batch_runs_its_samples_on_one_kept_range(tmp_path: Path) -> None:
         pantocat.replace(fast, {"run.domain": "full"})), fast.statistics)
     for field in FIELDS:
         assert blocks[0][field] == pytest.approx(getattr(full, field), rel=1e-5), field
+
+
+def test_virtual_sensors_keep_the_whole_run_unless_the_domain_is_set() -> None:
+    """The rule covers the section's statistics, not the sensors' record: a case with virtual
+    sensors runs the full line and the whole pass by default; ``"trimmed"`` trims anyway."""
+    case = shared_case.case(**{"catenary.spans.0.repeat": 6, "run.element_length": 1.0,
+                               "run.start_position": 180.0, "run.end_position": 200.0,
+                               "statistics.section": [190.0, 200.0],
+                               "sensors": [{"name": "s", "position": 195.0}]})
+    assert trimmed_domain(case).trimmed  # without the sensors' rule the line would be cut
+    default = pantocat.simulate(case)
+    assert default.attrs["domain"] == "full"
+    assert "virtual sensors" in default.attrs["domain_reason"]
+    assert default.sizes["support"] == 7  # every support of the six spans
+    trimmed = pantocat.simulate(pantocat.replace(case, {"run.domain": "trimmed"}))
+    assert trimmed.attrs["domain"] == "trimmed"

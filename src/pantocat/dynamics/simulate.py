@@ -831,7 +831,8 @@ def simulate(case: Case, progress: Callable[[int, int], None] | None = None,
     the section; the result keeps the original positions, ``case_toml`` the original case,
     ``domain_case_toml`` the trimmed one and the ``domain_*`` attributes say what was cut
     (``domain = "full"`` with ``domain_reason`` where nothing could be cut). ``run.domain =
-    "full"`` and a ``moving_force`` run simulate the whole line.
+    "full"``, a ``moving_force`` run and, unless ``run.domain`` is set, a case with virtual
+    sensors (they record the whole run) simulate the whole line.
 
     Examples
     --------
@@ -850,6 +851,10 @@ def simulate(case: Case, progress: Callable[[int, int], None] | None = None,
     if moving_force is not None:
         return _simulate_full(case, progress, moving_force, {
             "domain": "full", "domain_reason": "a moving force runs on the full line"})
+    if case.run.domain is None and case.sensors:
+        # the rule covers the section's statistics; virtual sensors record the whole run
+        return _simulate_full(case, progress, None, {"domain": "full", "domain_reason": (
+            "virtual sensors record the whole run (run.domain = 'trimmed' trims anyway)")})
     if domain == "trimmed":
         return _simulate_trimmed(case, progress)
     if domain == "window":  # pantocat.dynamics.window
