@@ -169,10 +169,12 @@ def cost(kms: list[float], repeats: int) -> tuple[list[dict[str, float]], list[d
 
 def cost_tables(passes: list[dict[str, float]], realtime: list[dict[str, float]]) -> str:
     lines = ["| line | pass [m] | shifts | thread CPU [s] | CPU per metre [ms/m] | "
-             "stepping realtime factor | peak RSS [MB] |", "|---|---|---|---|---|---|---|"]
+             "stepping per metre [ms/m] | stepping realtime factor | peak RSS [MB] |",
+             "|---|---|---|---|---|---|---|---|"]
     for p in passes:
         lines.append(f"| {p['km']:g} km | {p['metres']:.0f} | {p['shifts']} | {p['cpu_s']:.1f} | "
-                     f"{p['cpu_ms_per_m']:.2f} | {p['realtime_factor']:.1f} | {p['peak_rss_mb']:.0f} |")
+                     f"{p['cpu_ms_per_m']:.2f} | {p['stepping_s'] / p['metres'] * 1e3:.2f} | "
+                     f"{p['realtime_factor']:.1f} | {p['peak_rss_mb']:.0f} |")
     lines += ["", "| EN 50318, 300 km/h | best thread CPU, whole run [s] | median [s] | "
               "best stepping realtime factor |", "|---|---|---|---|"]
     for r in realtime:
