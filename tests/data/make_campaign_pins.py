@@ -8,6 +8,12 @@ contact force at rest is the static force). Before re-pinning, the same campaign
 ``static_force_convention = "unstretched"`` gave the old pins bit for bit (installation and
 wear checked), so that convention was the only change.
 
+Re-pinned a second time, on 2026-12-20, for issue 18 item 3's kernel (the mass product by
+stencils, one factor array for both sweeps: the same sums in another order). Before
+re-pinning, today's code with the earlier storage (``linear_operator(...,
+single_factor=False, stencil_mass=False)``) gave the pins bit for bit; the new kernel moves
+them by at most 1.5e-11 relative.
+
 Run only to re-pin deliberately (a change of the physics), never to make the test pass:
 ``python tests/data/make_campaign_pins.py``.
 """
