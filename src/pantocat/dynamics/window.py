@@ -60,14 +60,22 @@ from pantocat.dynamics.domain import (
     trim_case,
 )
 from pantocat.errors import CaseError, SimulationError
-from pantocat.fem.assembly import wire_triplets
+from pantocat.fem.assembly import (
+    ABSENT_HEIGHT,
+    CatenarySystem,
+    DropperTable,
+    assemble_catenary,
+    wire_triplets,
+)
 from pantocat.fem.banded import band_from_triplets, cholesky, pad_band
-from pantocat.fem.mesh import CW2_W, CW_W, MW_W
+from pantocat.fem.mesh import CW2_W, CW_THETA, CW_W, MW_W, build_mesh
 from pantocat.model.case import Case, dump_case, replace
-from pantocat.model.catenary import Wire
+from pantocat.model.catenary import Catenary, MeasuredGeometry, Wire
 from pantocat.statics.equilibrium import StaticSolver, contact_wire_element
+from pantocat.statics.form_finding import StaticConfiguration, form_find
 from pantocat.system.build import build_system
 from pantocat.system.integrators import IntegratorCoefficients
+from pantocat.system.overlap import SECTION_COMPONENTS, section_catenaries
 from pantocat.system.shared import SharedSystem, shared_key
 
 DEFAULT_SPANS_AHEAD = MARGIN_SPANS + 2
@@ -261,6 +269,8 @@ class _Window:
     node_key: NDArray[np.int64]  # global node position [µm] of each node
     dropper_key: NDArray[np.int64]  # global position [µm] * 4 + wire of each dropper
     support_key: NDArray[np.int64]  # global support position [µm]
+    component: NDArray[np.int64]  # the line's component of each dof_of column (wire identity)
+    point_index: NDArray[np.int64] | None = None  # each contact point's index in the case's
 
     @property
     def system(self) -> Any:
@@ -273,7 +283,10 @@ def _end_dofs(system: Any, free_ends: tuple[bool, bool], impedance: tuple[float,
     values: list[float] = []
     n_nodes = system.mesh.n_nodes
     comps = [(CW_W, impedance[0]), (MW_W, impedance[1])]
-    if n_contact_wires > 1:
+    if system.dof_of.shape[1] == 2 * SECTION_COMPONENTS:  # an overlap window: both sections
+        comps += [(SECTION_COMPONENTS + CW_W, impedance[0]),
+                  (SECTION_COMPONENTS + MW_W, impedance[1])]
+    elif n_contact_wires > 1:
         comps.append((CW2_W, impedance[0]))
     for node, free in zip((0, n_nodes - 1), free_ends, strict=True):
         if not free:
@@ -286,7 +299,9 @@ def _end_dofs(system: Any, free_ends: tuple[bool, bool], impedance: tuple[float,
     return np.array(dofs, dtype=np.int64), np.array(values, dtype=float)
 
 
-def window_shared(wcase: Case, free_ends: tuple[bool, bool], impedance: tuple[float, float]
+def window_shared(wcase: Case, free_ends: tuple[bool, bool], impedance: tuple[float, float],
+                  built: tuple[CatenarySystem, StaticConfiguration] | None = None,
+                  key: str | None = None
                   ) -> tuple[SharedSystem, NDArray[np.int64], NDArray[np.float64]]:
     """The shared system of a window: ends in ``free_ends`` free, with implicit dashpots of
     ``impedance`` (contact wire, messenger) [N·s/m] on the wires' end displacements.
@@ -299,6 +314,11 @@ def window_shared(wcase: Case, free_ends: tuple[bool, bool], impedance: tuple[fl
         Whether the first / last support is a cut end.
     impedance
         The dashpots' Z [N·s/m] of the contact wire(s) and the messenger.
+    built
+        The window's system and configuration where already built (an overlap window,
+        :func:`overlap_window_system`); default: :func:`pantocat.system.build.build_system`.
+    key
+        The shared key (default: :func:`pantocat.system.shared.shared_key` of ``wcase``).
 
     Returns
     -------
@@ -307,7 +327,7 @@ def window_shared(wcase: Case, free_ends: tuple[bool, bool], impedance: tuple[fl
     end_dof, end_impedance : numpy.ndarray
         The dashpots' DOFs and Z [N·s/m].
     """
-    system, configuration = build_system(wcase, None, free_ends)
+    system, configuration = build_system(wcase, None, free_ends) if built is None else built
     coefficients = IntegratorCoefficients.from_run(wcase.run)
     p, q = coefficients.effective_scalars(system.damping_alpha, system.damping_beta)
     s_lower = p * system.mass + q * system.stiffness
@@ -316,9 +336,167 @@ def window_shared(wcase: Case, free_ends: tuple[bool, bool], impedance: tuple[fl
     solver = StaticSolver(system)
     if system.droppers.compression_ratio < 1.0:
         _ = solver.dropper_columns
-    shared = SharedSystem(shared_key(wcase), system, configuration, coefficients, s_lower,
-                          cholesky(s_lower), solver)
+    shared = SharedSystem(shared_key(wcase) if key is None else key, system, configuration,
+                          coefficients, s_lower, cholesky(s_lower), solver)
     return shared, dofs, z
+
+
+def _section_part(section: Catenary, lo: int, a: int, b: int) -> Catenary:
+    """Spans ``a .. b - 1`` (line indices) of a tension section starting at line span ``lo``
+    (:func:`pantocat.system.overlap.section_catenaries`), its measured geometry (the design
+    heights with the rise to the anchor) cut to them and shifted to the part's first support."""
+    x = np.concatenate(([0.0], np.cumsum([s.length for s in section.spans])))
+    x0, x1 = float(x[a - lo]), float(x[b - lo])
+    geometry = section.measured_geometry
+    assert geometry is not None
+    pos, height = np.asarray(geometry.position), np.asarray(geometry.height)
+    inside = (pos > x0 + 1e-9) & (pos < x1 - 1e-9)
+    new_pos = np.concatenate(([x0], pos[inside], [x1]))
+    cut = MeasuredGeometry(position=tuple(new_pos - x0),
+                           height=tuple(np.interp(new_pos, pos, height)), source=geometry.source)
+    return section.model_copy(update={"spans": section.spans[a - lo:b - lo],
+                                      "measured_geometry": cut})
+
+
+def overlap_window_system(case: Case, first: int, last: int, free_ends: tuple[bool, bool]
+                          ) -> tuple[CatenarySystem, StaticConfiguration]:
+    """The system of a window on spans ``first .. last - 1`` of a line with an overlap.
+
+    Each tension section (:func:`pantocat.system.overlap.section_catenaries`, the full model's
+    own) is cut to the window; a part is form-found and assembled as a simple catenary, its
+    ends free where the window cuts the section (a cut end of the window) and anchored where
+    the section ends inside the window (its anchor), and the parts are merged as
+    :func:`pantocat.system.overlap.build_overlap_system` merges the whole sections. The wire
+    identity is kept whatever the window sees: the columns ``4 s .. 4 s + 3`` of ``dof_of``, the
+    contact wire ``s`` and the droppers' ``wire = s`` are section ``s``'s (0 the first), a
+    section absent from the window has no DOF there (its wire's height ``ABSENT_HEIGHT``).
+
+    Parameters
+    ----------
+    case
+        The full case (with ``catenary.overlap``).
+    first, last
+        The window's spans (0-based, ``repeat`` expanded).
+    free_ends
+        Whether the window's first / last support is a cut end.
+
+    Returns
+    -------
+    tuple of CatenarySystem and StaticConfiguration
+        The merged system (two contact wires) and its static configuration.
+    """
+    cat = case.catenary
+    overlap = cat.overlap
+    assert overlap is not None
+    n_spans = len(cat.expanded_spans)
+    sections, (_, j) = section_catenaries(cat)
+    ranges = ((0, overlap.first_support + overlap.spans), (j, n_spans))
+    plain = cat.model_copy(update={"overlap": None, "spans": cat.expanded_spans[first:last],
+                                   "measured_geometry": None})
+    mesh = build_mesh(plain, case.run.element_length)
+    n = mesh.n_nodes
+    comps = 2 * SECTION_COMPONENTS
+    parts: list[tuple[Any, StaticConfiguration, CatenarySystem, int] | None] = []
+    for section, (lo, hi) in zip(sections, ranges, strict=True):
+        a, b = max(first, lo), min(last, hi)
+        if a >= b:
+            parts.append(None)
+            continue
+        part = _section_part(section, lo, a, b)
+        part_mesh = build_mesh(part, case.run.element_length)
+        node0 = int(mesh.support_nodes[a - first])
+        if not np.allclose(part_mesh.node_x + mesh.node_x[node0],
+                           mesh.node_x[node0:node0 + part_mesh.n_nodes], rtol=0, atol=1e-9):
+            raise AssertionError("the sections' meshes do not match the window's")
+        configuration = form_find(part, part_mesh)
+        system = assemble_catenary(part, part_mesh, configuration, None,
+                                   (a > lo and free_ends[0], b < hi and free_ends[1]))
+        parts.append((part_mesh, configuration, system, node0))
+    local = np.full((n, comps), -1, dtype=np.int64)
+    for s, item in enumerate(parts):
+        if item is not None:
+            local[item[3]:item[3] + item[0].n_nodes,
+                  s * SECTION_COMPONENTS:(s + 1) * SECTION_COMPONENTS] = item[2].dof_of
+    dof_of = np.full((n, comps), -1, dtype=np.int64)
+    present = local >= 0
+    dof_of[present] = np.arange(int(present.sum()))
+    maps: list[NDArray[np.int64]] = []
+    for s, item in enumerate(parts):
+        if item is None:
+            maps.append(np.zeros(0, dtype=np.int64))
+            continue
+        part_mesh, _, system, node0 = item
+        cols = slice(s * SECTION_COMPONENTS, (s + 1) * SECTION_COMPONENTS)
+        mapping = np.full(system.n_dofs, -1, dtype=np.int64)
+        block = local[node0:node0 + part_mesh.n_nodes, cols]
+        mapping[block[block >= 0]] = dof_of[node0:node0 + part_mesh.n_nodes, cols][block >= 0]
+        maps.append(mapping)
+    size = int(present.sum())
+    live = [(item, m) for item, m in zip(parts, maps, strict=True) if item is not None]
+    bands = []
+    for name in ("mass", "stiffness"):
+        rows, cols_, values = [], [], []
+        for item, mapping in live:
+            lower = getattr(item[2], name)
+            k, col = np.nonzero(lower)
+            rows.append(mapping[col + k])
+            cols_.append(mapping[col])
+            values.append(lower[k, col])
+        bands.append(band_from_triplets(np.concatenate(rows), np.concatenate(cols_),
+                                        np.concatenate(values), size))
+    kd = max(band.shape[0] for band in bands) - 1
+    mass, stiffness = (pad_band(band, kd) for band in bands)
+
+    def mapped(dofs: NDArray[np.int64], mapping: NDArray[np.int64]) -> NDArray[np.int64]:
+        return np.where(dofs >= 0, mapping[np.maximum(dofs, 0)], -1)
+
+    tables = [(s, item[2].droppers, item[3], maps[s]) for s, item in enumerate(parts)
+              if item is not None]
+    droppers = DropperTable(
+        node=np.concatenate([t.node + node0 for _, t, node0, _ in tables]),
+        wire=np.concatenate([np.full(t.node.size, s, dtype=np.int64) for s, t, _, _ in tables]),
+        messenger_dof=np.concatenate([mapped(t.messenger_dof, m) for _, t, _, m in tables]),
+        contact_dof=np.concatenate([mapped(t.contact_dof, m) for _, t, _, m in tables]),
+        stiffness=np.concatenate([t.stiffness for _, t, _, _ in tables]),
+        preload=np.concatenate([t.preload for _, t, _, _ in tables]),
+        unstretched_length=np.concatenate([t.unstretched_length for _, t, _, _ in tables]),
+        compression_ratio=tables[0][1].compression_ratio,
+    )
+    contact_wire_dof = np.stack([dof_of[:, [s * SECTION_COMPONENTS + CW_W,
+                                            s * SECTION_COMPONENTS + CW_THETA]]
+                                 for s in range(2)])
+    static = np.zeros((2, n, 2))
+    static[:, :, 0] = ABSENT_HEIGHT
+    for s, item in enumerate(parts):
+        if item is not None:
+            static[s, item[3]:item[3] + item[0].n_nodes] = item[1].contact_wire
+    # the running wire at each support, as in the full model (the first section's up to the
+    # overlap's middle), the other where the window does not hold it
+    support_index = first + np.arange(mesh.support_nodes.size)
+    running = np.where(support_index <= overlap.first_support + overlap.spans // 2, 0, 1)
+    support_contact_dof = contact_wire_dof[running, mesh.support_nodes, 0]
+    other = contact_wire_dof[1 - running, mesh.support_nodes, 0]
+    support_contact_dof = np.where(support_contact_dof >= 0, support_contact_dof, other)
+    system = CatenarySystem(
+        mesh=mesh, dof_of=dof_of, mass=mass, stiffness=stiffness,
+        damping_alpha=cat.damping.alpha, damping_beta=cat.damping.beta,
+        droppers=droppers, contact_wire_static=static, support_contact_dof=support_contact_dof,
+        reference_height=cat.contact_wire_height, contact_wire_dof=contact_wire_dof,
+        shared_contact=False)
+    configurations = [item[1] for item in parts if item is not None]
+    lower = np.where(static[0, :, :1] <= static[1, :, :1], static[0], static[1])
+    configuration = StaticConfiguration(
+        contact_wire=lower,
+        messenger_wire=np.full((n, 2), np.nan),
+        dropper_force=np.concatenate([c.dropper_force for c in configurations]),
+        dropper_length=np.concatenate([c.dropper_length for c in configurations]),
+        dropper_stiffness=np.concatenate([c.dropper_stiffness for c in configurations]),
+        steady_arm_force=np.concatenate([c.steady_arm_force for c in configurations]),
+        messenger_support_force=np.concatenate([c.messenger_support_force
+                                                for c in configurations]),
+        contact_wire_target=np.concatenate([c.contact_wire_target for c in configurations]),
+    )
+    return system, configuration
 
 
 class _Builder:
@@ -339,17 +517,37 @@ class _Builder:
         if cat.measured_geometry is None:
             self.span_keys = [span.model_dump_json() for span in cat.expanded_spans]
 
-    def build(self, first: int, wcase: Case | None = None, last: int | None = None) -> _Window:
+    def build(self, first: int, wcase: Case | None = None, last: int | None = None,
+              plain: bool = False) -> _Window:
+        """The window on spans ``first .. last - 1`` (default: the plan's width); ``wcase``
+        its sub-case where it is the first; on a line with an overlap every window is an
+        overlap window (:func:`overlap_window_system`, both sections' wires, so that the contact
+        points stay the case's) unless ``plain`` (a first window away from the overlap, whose
+        static state :func:`shift_state` maps by wire identity)."""
         last = first + self.plan.width if last is None else last
         free_ends = (first > 0, last < self.n_spans)
-        fast = None if self.span_keys is None or wcase is not None else (
+        overlap = self.case.catenary.overlap
+        section = 0
+        if overlap is not None and plain:
+            section = 0 if last <= overlap.first_support else 1
+        fast = None if self.span_keys is None or wcase is not None or overlap is not None else (
             tuple(self.span_keys[first:last]), free_ends)
         if fast is None or fast not in self.windows:
-            if wcase is None:
-                wcase, _ = sub_case(self.case, first, last)
-            key = shared_key(wcase) + repr(free_ends)
-            if key not in self.systems:
-                self.systems[key] = window_shared(wcase, free_ends, self.plan.impedance_N_s_m)
+            if overlap is not None and not plain:
+                key = f"overlap window {first}-{last} {free_ends}"
+                if key not in self.systems:
+                    parts = overlap_window_system(self.case, first, last, free_ends)
+                    base = self.case if wcase is None else wcase
+                    self.systems[key] = window_shared(
+                        base, free_ends, self.plan.impedance_N_s_m, parts,
+                        None if wcase is None else shared_key(wcase))
+            else:
+                if wcase is None:
+                    wcase, _ = sub_case(self.case, first, last)
+                key = shared_key(wcase) + repr(free_ends)
+                if key not in self.systems:
+                    self.systems[key] = window_shared(wcase, free_ends,
+                                                      self.plan.impedance_N_s_m)
             built = self._operators(*self.systems[key])
             if fast is not None:
                 self.windows[fast] = built
@@ -360,10 +558,18 @@ class _Builder:
         offset = float(self.supports[first])
         node_key = np.rint((system.mesh.node_x + offset) * _KEY_SCALE).astype(np.int64)
         drop = system.droppers
-        dropper_key = node_key[drop.node] * 4 + drop.wire
+        dropper_key = node_key[drop.node] * 4 + drop.wire + section
         support_key = np.rint((system.mesh.support_x + offset) * _KEY_SCALE).astype(np.int64)
+        component = np.arange(system.dof_of.shape[1], dtype=np.int64) + (
+            section * SECTION_COMPONENTS)
+        point_index = None
+        if overlap is not None and plain:  # its points: (pantograph, strip), one wire
+            n_plain = len(self.case.train.pantograph_distances) * (
+                len(self.case.pantograph.head.strip_offsets())
+                if self.case.pantograph.head is not None else 1)
+            point_index = 2 * np.arange(n_plain, dtype=np.int64) + section
         return _Window(first, offset, shared, operator, droppers, line, node_key, dropper_key,
-                       support_key)
+                       support_key, component, point_index)
 
     def _operators(self, shared: SharedSystem, dofs: NDArray[np.int64], z: NDArray[np.float64]
                    ) -> tuple[SharedSystem, kernels.LinearOperator, kernels.DropperOps,
@@ -400,12 +606,16 @@ def shift_state(state: kernels.State, old: _Window, new: _Window, x_ref_m: float
     """The state of window ``old`` moved onto window ``new`` (see the module docstring): DOFs
     copied by node position and component, new nodes at rest in the static configuration, the
     pantographs, contact forces and dropper slack set carried over; ``x_ref_m`` is the leading
-    pantograph's position [m, line coordinates]."""
+    pantograph's position [m, line coordinates]. DOFs are matched by node position and wire
+    identity (the line's component of each window column: a section's wires keep theirs
+    between a one-section window and an overlap window), contact points by their index in the
+    case's (a one-section first window's points are those of its wire)."""
     n = new.system.n_dofs
     u, v, a = np.zeros(n), np.zeros(n), np.zeros(n)
     i_new, i_old = _match(new.node_key, old.node_key)
-    d_new = new.system.dof_of[i_new].ravel()
-    d_old = old.system.dof_of[i_old].ravel()
+    c_new, c_old = _match(new.component, old.component)
+    d_new = new.system.dof_of[i_new][:, c_new].ravel()
+    d_old = old.system.dof_of[i_old][:, c_old].ravel()
     both = (d_new >= 0) & (d_old >= 0)
     u[d_new[both]] = state.u[d_old[both]]
     v[d_new[both]] = state.v[d_old[both]]
@@ -417,10 +627,16 @@ def shift_state(state: kernels.State, old: _Window, new: _Window, x_ref_m: float
     slack[j_new] = state.slack[j_old]
     positions = x_ref_m - new.offset_m + points.offset
     mesh = new.system.mesh
+    contact_force, contact_active = state.contact_force.copy(), state.contact_active.copy()
+    if old.point_index is not None:
+        contact_force = np.zeros(points.offset.size)
+        contact_active = np.zeros(points.offset.size, dtype=np.int64)
+        contact_force[old.point_index] = state.contact_force
+        contact_active[old.point_index] = state.contact_active
     return kernels.State(
         u=u, v=v, a=a, up=state.up.copy(), vp=state.vp.copy(), ap=state.ap.copy(),
         slack_force=slack_force, slack=slack, scalars=np.zeros(1),
-        contact_force=state.contact_force.copy(), contact_active=state.contact_active.copy(),
+        contact_force=contact_force, contact_active=contact_active,
         contact_element=np.array([mesh.element_at(float(x)) for x in positions],
                                  dtype=np.int64),
         prev_shape=np.array([contact_wire_element(new.system, float(x), int(w))[1]
@@ -474,9 +690,6 @@ def refuse_reason(case: Case, plan: WindowPlan) -> str | None:
         The reason (an overlap; too little damping, :func:`return_decay` below
         :data:`MIN_RETURN_DECAY`), or None.
     """
-    if case.catenary.overlap is not None:
-        return ("the moving window runs on one tension section (its cut ends need the wires "
-                "continuous); the full line was simulated for this overlap")
     decay = return_decay(case, plan)
     if decay < MIN_RETURN_DECAY:
         return (f"too little damping for the moving window: a shift's disturbance decays by "
@@ -539,6 +752,10 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
     while supports[r1] - supports[r0] < 2.0 * d_max + 2.0 * SUB_CASE_RUN_M and (
             r0 > 0 or r1 < n_spans):  # room for the sub-case's own run (only its line is used)
         r0, r1 = max(r0 - 1, 0), min(r1 + 1, n_spans)
+    overlap = case.catenary.overlap
+    if overlap is not None:  # the recorded spans hold the overlap whole, with a span each side
+        o0, o1 = overlap.first_support - 1, overlap.first_support + overlap.spans + 1
+        r0, r1 = min(r0, o0), max(r1, o1)
     if r1 - r0 > MAX_RECORDED_SPANS:
         raise CaseError("statistics.section", f"{r1 - r0} spans",
                         f"at most {MAX_RECORDED_SPANS} spans with run.domain = 'window'")
@@ -554,14 +771,22 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
     last0 = f0 + plan.width
     while supports[last0] < x1 + 1.0 and last0 < n_spans:
         last0 += 1
-    case0, _ = sub_case(case, f0, last0, x_s, min(x1, float(supports[last0]) - 1.0))
-    window0 = builder.build(f0, case0, last0)
+    first0, plain = f0, False
+    if overlap is not None:
+        o0, o1 = overlap.first_support, overlap.first_support + overlap.spans
+        if f0 < o1 and last0 > o0:  # the first window's sub-case holds the overlap whole
+            first0, last0 = min(f0, o0 - 1), max(last0, o1 + 1)
+        else:  # a one-section first window: its static state is mapped by wire identity
+            plain = True
+    base = replace(case, {"catenary.overlap": None}) if plain else case
+    case0, _ = sub_case(base, first0, last0, x_s, min(x1, float(supports[last0]) - 1.0))
+    window0 = builder.build(first0, case0, last0, plain=plain)
     prepared0 = sim.prepare(case0, shared=window0.shared)
     points, strip = sim.contact_points(case, run.n_steps)
     state = sim._initial_state(prepared0)
     panto = prepared0.pantograph
     window = window0
-    if last0 != f0 + plan.width:
+    if last0 != f0 + plan.width or first0 != f0 or overlap is not None:
         window = builder.build(f0)
         state = shift_state(state, window0, window, x_s, points)
 
