@@ -141,3 +141,122 @@ def test_window_on_a_measured_geometry_meets_the_full_model() -> None:
     for field in ("mean_N", "std_N", "max_N", "min_N", "max_uplift_support_mm"):
         # the issue's acceptance, 1 % of the full model (the reference)
         assert getattr(b, field) == pytest.approx(getattr(a, field), rel=0.01), field
+
+
+def _overlap_line(**changes: object) -> pantocat.Case:
+    # the shared small case on twelve spans with a two-span overlap over spans 5-6 (supports
+    # 5-7): section 0 on spans 0-6 (anchored at support 7), section 1 on spans 5-11 (anchored
+    # at support 5); a 4-span window (1 behind, 2 ahead)
+    return shared_case.case(**{"catenary.spans.0.repeat": 12, "run.end_position": 240.0,
+                               "statistics.section": [200.0, 240.0],
+                               "catenary.overlap": {"first_support": 5, "spans": 2},
+                               "run.window": {"spans_behind": 1, "spans_ahead": 2}, **changes})
+
+
+def test_overlap_window_on_the_whole_line_is_the_full_models_system() -> None:
+    case = _overlap_line()
+    # the full model's builder (pantocat.system.overlap.build_overlap_system), another path
+    full, _ = pantocat.system.build.build_system(case)
+    win, _ = window.overlap_window_system(case, 0, 12, (False, False))
+    np.testing.assert_array_equal(win.dof_of, full.dof_of)
+    # the same element matrices merged the same way: equal to rounding (1e-9 relative)
+    np.testing.assert_allclose(win.mass, full.mass, rtol=1e-9, atol=1e-9 * np.abs(full.mass).max())
+    np.testing.assert_allclose(win.stiffness, full.stiffness, rtol=1e-9,
+                               atol=1e-9 * np.abs(full.stiffness).max())
+    np.testing.assert_allclose(win.contact_wire_static, full.contact_wire_static, atol=1e-9)
+    np.testing.assert_array_equal(win.contact_wire_dof, full.contact_wire_dof)
+    np.testing.assert_array_equal(win.support_contact_dof, full.support_contact_dof)
+    np.testing.assert_array_equal(win.droppers.wire, full.droppers.wire)
+    np.testing.assert_allclose(win.droppers.stiffness, full.droppers.stiffness, rtol=1e-9)
+
+
+def test_overlap_window_cuts_each_section_and_keeps_its_anchor() -> None:
+    case = _overlap_line()
+    plan = window.window_plan(case)
+    # window on spans 4-7 (supports 4-8): section 0 cut at support 4, anchored at 7 inside;
+    # section 1 anchored at 5 inside, cut at support 8
+    system, _ = window.overlap_window_system(case, 4, 8, (True, True))
+    dof_of = system.dof_of
+    s1 = window.SECTION_COMPONENTS
+    node7, node5 = system.mesh.support_nodes[3], system.mesh.support_nodes[1]
+    assert dof_of[0, CW_W] >= 0 and dof_of[0, MW_W] >= 0  # section 0's cut end: free
+    assert np.all(dof_of[0, s1:] == -1)  # section 1 not there yet
+    assert dof_of[node7, CW_W] == -1 and dof_of[node7, MW_W] == -1  # section 0's anchor
+    assert dof_of[node5, s1 + CW_W] == -1 and dof_of[node5, s1 + MW_W] == -1  # section 1's
+    assert np.all(dof_of[-1, :s1] == -1) and dof_of[-1, s1 + CW_W] >= 0
+    dofs, z = window._end_dofs(system, (True, True), plan.impedance_N_s_m, 1)
+    # dashpots on the cut ends only: section 0's wires at the first node, section 1's at the last
+    expected = [dof_of[0, CW_W], dof_of[0, MW_W], dof_of[-1, s1 + CW_W], dof_of[-1, s1 + MW_W]]
+    assert sorted(dofs.tolist()) == sorted(int(d) for d in expected)
+    cw, mw = plan.impedance_N_s_m
+    assert sorted(z.tolist()) == pytest.approx(sorted([cw, mw, cw, mw]), rel=1e-12)
+
+
+def _field_state(win: window._Window, n_points: int) -> kernels.State:
+    # u = sin(x / 7) + 10 * (the line's component) on every DOF, x the line position
+    x = win.system.mesh.node_x + win.offset_m
+    n = win.system.n_dofs
+    u = np.zeros(n)
+    for col in range(win.system.dof_of.shape[1]):
+        dof = win.system.dof_of[:, col]
+        has = dof >= 0
+        u[dof[has]] = np.sin(x[has] / 7.0) + 10.0 * win.component[col]
+    n_d = win.droppers.mw_dof.size
+    return kernels.State(
+        u=u, v=u.copy(), a=np.zeros(n), up=np.zeros(3), vp=np.zeros(3), ap=np.zeros(3),
+        slack_force=np.zeros(n_d), slack=np.zeros(n_d, dtype=np.int8), scalars=np.zeros(1),
+        contact_force=np.arange(1.0, n_points + 1), contact_active=np.ones(n_points, np.int64),
+        contact_element=np.zeros(n_points, dtype=np.int64), prev_shape=np.zeros((n_points, 4)))
+
+
+def _check_field(state: kernels.State, win: window._Window, kept_m: tuple[float, float]) -> int:
+    # the field where the old window held the node and the component, at rest elsewhere
+    x = win.system.mesh.node_x + win.offset_m
+    copied = 0
+    for col in range(win.system.dof_of.shape[1]):
+        dof = win.system.dof_of[:, col]
+        has = dof >= 0
+        inside = has & (x >= kept_m[0] - 1e-9) & (x <= kept_m[1] + 1e-9)
+        inside &= state.u[np.maximum(dof, 0)] != 0.0
+        np.testing.assert_array_equal(state.u[dof[inside]],
+                                      np.sin(x[inside] / 7.0) + 10.0 * win.component[col])
+        copied += int(inside.sum())
+    return copied
+
+
+def test_shift_maps_the_state_by_wire_identity_through_an_overlap() -> None:
+    case = _overlap_line()
+    builder = window._Builder(case, window.window_plan(case))
+    points, _ = pantocat.dynamics.simulate.contact_points(case, 1)
+    assert points.offset.size == 2  # one point on each section's contact wire
+    # a one-section first window (spans 0-3, section 0) onto an overlap window (spans 1-4)
+    plain = builder.build(0, plain=True)
+    assert plain.system.dof_of.shape[1] == 4 and plain.point_index is not None
+    state = _field_state(plain, 1)
+    state.contact_force[:] = 120.0
+    ovl = builder.build(1)
+    assert ovl.system.dof_of.shape[1] == 8
+    moved = window.shift_state(state, plain, ovl, 130.0, points)
+    # section 0's wires (columns 0-3 of both) copied; the contact force on section 0's wire
+    assert _check_field(moved, ovl, (60.0, 240.0)) > 500
+    sec1 = ovl.system.dof_of[:, 4:]
+    assert np.all(sec1 == -1)  # spans 1-4: no section 1
+    np.testing.assert_array_equal(moved.contact_force, [120.0, 0.0])
+    # onto spans 2-5: section 1's first span enters at rest (u = 0), section 0 copied
+    nxt = builder.build(2)
+    moved2 = window.shift_state(moved, ovl, nxt, 190.0, points)
+    sec1 = nxt.system.dof_of[:, 4:]
+    assert np.count_nonzero(sec1 >= 0) > 100
+    assert np.all(moved2.u[sec1[sec1 >= 0]] == 0.0)
+    assert _check_field(moved2, nxt, (120.0, 300.0)) > 500
+    # a one-section first window past the overlap (spans 8-11, section 1) onto spans 7-10:
+    # its columns 0-3 are section 1's, columns 4-7 of the overlap window
+    after = builder.build(8, plain=True)
+    assert after.component.tolist() == [4, 5, 6, 7]
+    state = _field_state(after, 1)
+    back = builder.build(7)
+    moved3 = window.shift_state(state, after, back, 500.0, points)
+    assert _check_field(moved3, back, (480.0, 660.0)) > 500
+    sec0 = back.system.dof_of[:, :4]
+    assert np.all(moved3.u[sec0[sec0 >= 0]] == 0.0)  # section 0's span 7? none: it ends at 7
+    np.testing.assert_array_equal(moved3.contact_force, [0.0, 1.0])

@@ -388,10 +388,11 @@ def overlap_window_system(case: Case, first: int, last: int, free_ends: tuple[bo
     cat = case.catenary
     overlap = cat.overlap
     assert overlap is not None
-    n_spans = len(cat.expanded_spans)
     sections, (_, j) = section_catenaries(cat)
+    n_spans = len(cat.support_positions) - 1
     ranges = ((0, overlap.first_support + overlap.spans), (j, n_spans))
-    plain = cat.model_copy(update={"overlap": None, "spans": cat.expanded_spans[first:last],
+    spans = tuple(span.model_copy(update={"repeat": 1}) for span in cat.expanded_spans)
+    plain = cat.model_copy(update={"overlap": None, "spans": spans[first:last],
                                    "measured_geometry": None})
     mesh = build_mesh(plain, case.run.element_length)
     n = mesh.n_nodes
@@ -543,7 +544,8 @@ class _Builder:
                         None if wcase is None else shared_key(wcase))
             else:
                 if wcase is None:
-                    wcase, _ = sub_case(self.case, first, last)
+                    wcase, _ = sub_case(self.case if overlap is None else replace(
+                        self.case, {"catenary.overlap": None}), first, last)
                 key = shared_key(wcase) + repr(free_ends)
                 if key not in self.systems:
                     self.systems[key] = window_shared(wcase, free_ends,
