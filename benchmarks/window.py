@@ -52,7 +52,12 @@ CASES = (
     ("fokstua-s20c1", {}, "Fokstua, WBL88, 130 km/h"),
     ("fokstua-s20c1", {"pantograph": "wbl85"}, "Fokstua, WBL85, 130 km/h"),
     ("en50318-two-pantographs", {}, "two pantographs 200 m apart, 320 km/h"),
+    ("en50318-overlap", {"run.speed_kmh": 250.0}, "three-span overlap, 250 km/h"),
     ("en50318-overlap", {}, "three-span overlap, 300 km/h"),
+    ("en50318-overlap", {"run.speed_kmh": 250.0, "statistics.section": [600.0, 780.0]},
+     "overlap, 250 km/h, section 600-780 m (the overlap)"),
+    ("en50318-overlap", {"statistics.section": [600.0, 780.0]},
+     "overlap, 300 km/h, section 600-780 m (the overlap)"),
 )
 
 

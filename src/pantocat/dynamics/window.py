@@ -531,8 +531,11 @@ class _Builder:
         section = 0
         if overlap is not None and plain:
             section = 0 if last <= overlap.first_support else 1
-        fast = None if self.span_keys is None or wcase is not None or overlap is not None else (
+        fast: tuple[Any, ...] | None = None if self.span_keys is None or wcase is not None else (
             tuple(self.span_keys[first:last]), free_ends)
+        if fast is not None and overlap is not None:  # reused only away from the overlap
+            o0, o1 = overlap.first_support, overlap.first_support + overlap.spans
+            fast = None if plain or (first < o1 and last > o0) else (*fast, last <= o0)
         if fast is None or fast not in self.windows:
             if overlap is not None and not plain:
                 key = f"overlap window {first}-{last} {free_ends}"
