@@ -260,3 +260,33 @@ def test_shift_maps_the_state_by_wire_identity_through_an_overlap() -> None:
     sec0 = back.system.dof_of[:, :4]
     assert np.all(moved3.u[sec0[sec0 >= 0]] == 0.0)  # section 0's span 7? none: it ends at 7
     np.testing.assert_array_equal(moved3.contact_force, [0.0, 1.0])
+
+
+def test_overlap_reach_is_where_the_anchors_reflections_meet_the_section() -> None:
+    case = pantocat.replace(pantocat.load_case("en50318-overlap"), {"run.speed_kmh": 250.0})
+    cat = case.catenary
+    (front_from, front_to), (rear_from, rear_to) = window.overlap_reach(case)
+    x_a = cat.support_positions[13]  # the overlap's last support (the first section's anchor)
+    s0, s1 = case.statistics.section
+    f_cut, v = case.statistics.filter_cutoff, case.run.speed
+    c = max(pantocat.dynamics.domain.group_speed(w, f_cut)
+            for w in (cat.contact_wire, cat.messenger_wire))
+    c = max(c, cat.contact_wire.wave_speed, cat.messenger_wire.wave_speed)
+    # ahead: a wave sent forward from front_from at c, back from x_a, meets the pantograph
+    # (from front_from at v) at the section's start; the meeting point is found by marching
+    # both in time (an independent path), to the march's step v dt
+    dt = 1e-5
+    t = np.arange(0.0, 20.0, dt)
+    wave = np.where(t < (x_a - front_from) / c, front_from + c * t,
+                    2.0 * x_a - front_from - c * t)
+    meet = front_from + v * t[np.argmax((front_from + v * t >= wave) & (t > 0.0))]
+    assert meet == pytest.approx(s0, abs=2.0 * v * dt)
+    # behind: sent back from rear_to, reflected at x_a, it catches the pantograph at s1
+    wave = np.where(t < (rear_to - x_a) / c, rear_to - c * t, 2.0 * x_a - rear_to + c * t)
+    meet = rear_to + v * t[np.argmax((wave >= rear_to + v * t) & (t > 0.0))]
+    assert meet == pytest.approx(s1, abs=2.0 * v * dt)
+    assert front_to == x_a and rear_from == cat.support_positions[9]
+    # the plan holds the overlap whole (spans 9-13) while the pantograph is in the reach
+    plan = window.window_plan(case)
+    assert all(f <= 9 and last >= 14 for f, last in zip(plan.first_spans[:9],
+                                                        plan.last_spans[:9], strict=True))

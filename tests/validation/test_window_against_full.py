@@ -38,9 +38,10 @@ def test_window_through_an_overlap_within_one_percent_of_the_full_model() -> Non
                             {"run.speed_kmh": 250.0, "run.start_position": 420.0})
     full = pantocat.simulate(pantocat.replace(case, {"run.domain": "full"}))
     win = pantocat.simulate(pantocat.replace(case, {"run.domain": "window"}))
-    # the window really crossed the overlap: 8 of the 20 spans, no fall-back to the full model
+    # the window really moved through the overlap (no fall-back to the full model): 8 spans,
+    # at most 14 of the 20 where it holds the overlap whole (window.overlap_reach)
     assert win.attrs["domain"] == "window" and "domain_reason" not in win.attrs
-    assert win.attrs["window_spans"] < 10 and win.attrs["window_shifts"] >= 6
+    assert win.attrs["window_spans_most"] < 16 and win.attrs["window_shifts"] >= 6
     inside = case.statistics.model_copy(update={"section": (600.0, 780.0)})
     for section in (case.statistics, inside):  # a span each side of the overlap; the overlap
         a = contact_force_statistics(full, section)

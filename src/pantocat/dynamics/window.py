@@ -30,8 +30,19 @@ c + v, while what the rear cut disturbs chases it at c - v. The window is refuse
 model runs, ``domain_reason`` says why) where the damping at the filter's cut-off cannot take
 that disturbance down on its way back (:func:`return_decay` below :data:`MIN_RETURN_DECAY`).
 
-Limits: one tension section (no overlap: the window falls back to the full model and says so),
-no virtual sensors, and the statistics section at most :data:`MAX_RECORDED_SPANS` spans (support
+Overlaps. On a line with an overlap every window holds both tension sections' wires
+(:func:`overlap_window_system`): each section of the full model
+(:func:`pantocat.system.overlap.section_catenaries`, with its rise to the anchor) is cut to the
+window, free with the end dashpots where the window cuts it, anchored where it ends inside the
+window, and the parts merged as in the full model (section ``s`` in the columns ``4 s .. 4 s +
+3``, contact wire ``s``; a section the window does not reach has no DOF there). The state is
+then carried by node position and wire identity, so a section's wires entering the window (the
+second section's at its anchor) come in at rest, and the pantograph passes from one contact
+wire to the other inside a window as in the full model. The first window's static state may be
+that of one section (a window away from the overlap), mapped onto the section's wires; the
+output's spans hold the overlap whole with a span each side.
+
+Limits: no virtual sensors, and the statistics section at most :data:`MAX_RECORDED_SPANS` spans (support
 uplift and dropper forces are recorded there only). The error against the full model does not
 fall steadily with the window's size (each shift disturbs the ends; docs/numerics.md).
 """
@@ -109,6 +120,9 @@ class WindowPlan:
         Spans of the window, ``spans_behind + between + 1 + spans_ahead``.
     first_spans
         First span of the window in each segment (0-based, increasing).
+    last_spans
+        One past the last span of the window in each segment (``first + width`` but where the
+        window holds an overlap whole, :func:`overlap_reach`).
     step_bounds
         Time steps where the segments start and end, shape (n_segments + 1,).
     impedance_N_s_m
@@ -119,6 +133,7 @@ class WindowPlan:
     spans_ahead: int
     width: int
     first_spans: tuple[int, ...]
+    last_spans: tuple[int, ...]
     step_bounds: tuple[int, ...]
     impedance_N_s_m: tuple[float, float]
 
@@ -184,12 +199,20 @@ def window_plan(case: Case) -> WindowPlan:
     n_steps = run.n_steps
     x_s = run.start_position
 
-    def first_span(x: float) -> int:
+    reach = overlap_reach(case)
+    longest = float(max(cat.span_lengths))
+
+    def spans_at(x: float) -> tuple[int, int]:
         lead = int(np.searchsorted(supports, x + 1e-9, side="right")) - 1
         lead = min(max(lead, 0), n_spans - 1)
-        return min(max(lead + 1 + ahead - width, 0), n_spans - width)
+        f = min(max(lead + 1 + ahead - width, 0), n_spans - width)
+        if reach is not None and cat.overlap is not None and any(
+                lo - longest - 1e-9 <= x <= hi + 1e-9 for lo, hi in reach):  # in the span
+            o0, o1 = cat.overlap.first_support, cat.overlap.first_support + cat.overlap.spans
+            return min(f, o0 - 1), max(f + width, o1 + 1)
+        return f, f + width
 
-    firsts = [first_span(x_s)]
+    spans = [spans_at(x_s)]
     bounds = [0]
     for x_sup in supports[1:-1]:
         if x_sup <= x_s + 1e-9:
@@ -197,18 +220,70 @@ def window_plan(case: Case) -> WindowPlan:
         k = round((x_sup - x_s) / (v * dt) / every) * every
         if k >= n_steps:
             break
-        f = first_span(float(x_sup))
-        if f != firsts[-1] and k > bounds[-1]:
-            firsts.append(f)
+        f = spans_at(float(x_sup))
+        if f != spans[-1] and k > bounds[-1]:
+            spans.append(f)
             bounds.append(k)
     bounds.append(n_steps)
     return WindowPlan(
-        spans_behind=behind, spans_ahead=ahead, width=width, first_spans=tuple(firsts),
+        spans_behind=behind, spans_ahead=ahead, width=width,
+        first_spans=tuple(f for f, _ in spans), last_spans=tuple(b for _, b in spans),
         step_bounds=tuple(bounds),
         impedance_N_s_m=(end_impedance(cat.contact_wire.tension,
                                        cat.contact_wire.mass_per_length),
                          end_impedance(cat.messenger_wire.tension,
                                        cat.messenger_wire.mass_per_length)))
+
+
+def overlap_reach(case: Case) -> list[tuple[float, float]] | None:
+    """Where the leading pantograph [m, line coordinates] must have the whole overlap (with a
+    span each side) in its window: its anchored wire ends reflect what the window's cut ends let
+    through, and those reflections reach a pantograph in the statistics section.
+
+    Kinematics as in :mod:`pantocat.dynamics.domain` (c the fastest group speed at the filter's
+    cut-off, v the speed, the damping memory not counted: it is long at the span-passing
+    frequency). Ahead: a wave sent forward at x_e, reflected at the anchor x_a (the overlap's
+    last support, the farthest) meets the leading pantograph at x_r when
+    ``x_e = ((c + v) x_r - 2 v x_a) / (c - v)``; with x_r the section's start, from there on
+    until the pantograph passes x_a (or the trailing one leaves the section). Behind: a wave
+    sent back at x_e from the anchor x_b (the overlap's last support again, the latest) meets
+    the trailing pantograph (``d`` behind) in the section while
+    ``x_e <= (s_1 (c - v) + 2 v x_b) / (c + v) + d``, from the overlap's first support minus a
+    span on.
+
+    Parameters
+    ----------
+    case
+        The case.
+
+    Returns
+    -------
+    list of (float, float) or None
+        The intervals of the leading pantograph's position; None without an overlap.
+    """
+    cat = case.catenary
+    overlap = cat.overlap
+    if overlap is None:
+        return None
+    supports = np.asarray(cat.support_positions, dtype=float)
+    f_cut = case.statistics.filter_cutoff
+    c = max(group_speed(cat.contact_wire, f_cut), group_speed(cat.messenger_wire, f_cut),
+            cat.contact_wire.wave_speed, cat.messenger_wire.wave_speed)
+    v = case.run.speed
+    d_max = float(case.train.pantograph_distances[-1])
+    s0, s1 = (float(x) for x in case.statistics.section)
+    x_a = float(supports[overlap.first_support + overlap.spans])
+    x_lo = float(supports[overlap.first_support - 1])
+    out = []
+    if v < c:
+        front_from = ((c + v) * s0 - 2.0 * v * x_a) / (c - v)
+        front_to = min(x_a, s1 + d_max)
+        if front_from <= front_to:
+            out.append((front_from, front_to))
+        rear_to = min((s1 * (c - v) + 2.0 * v * x_a) / (c + v) + d_max, s1 + d_max)
+        if x_lo <= rear_to:
+            out.append((x_lo, rear_to))
+    return out
 
 
 def _report(case: Case, first: int, last: int, end_m: float) -> DomainReport:
@@ -692,7 +767,7 @@ def refuse_reason(case: Case, plan: WindowPlan) -> str | None:
     Returns
     -------
     str or None
-        The reason (an overlap; too little damping, :func:`return_decay` below
+        The reason (too little damping, :func:`return_decay` below
         :data:`MIN_RETURN_DECAY`), or None.
     """
     decay = return_decay(case, plan)
@@ -725,7 +800,7 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
         leave). Attributes ``domain = "window"``, ``window_spans``, ``window_spans_behind``,
         ``window_spans_ahead``, ``window_shifts``, ``window_systems`` (distinct factorized
         windows), ``window_end_impedance_N_s_m`` (contact wire, messenger) and ``case_toml`` (the
-        case as given). Where the window cannot run the case (an overlap), the full model's
+        case as given). Where the window is refused (too little damping), the full model's
         result with ``domain = "full"`` and ``domain_reason``.
 
     Raises
@@ -771,9 +846,9 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
     # the first window: its static equilibrium with the pantographs is the initial state
     # (on more spans ahead where the sub-case's run needs them: the trailing pantograph must
     # pass its section; the extra spans are dropped by the first shift_state)
-    f0 = plan.first_spans[0]
+    f0, l0 = plan.first_spans[0], plan.last_spans[0]
     x1 = max(x_s + v * bounds[1] * dt, x_s + d_max + SUB_CASE_RUN_M)
-    last0 = f0 + plan.width
+    last0 = l0
     while supports[last0] < x1 + 1.0 and last0 < n_spans:
         last0 += 1
     first0, plain = f0, False
@@ -791,8 +866,8 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
     state = sim._initial_state(prepared0)
     panto = prepared0.pantograph
     window = window0
-    if last0 != f0 + plan.width or first0 != f0 or overlap is not None:
-        window = builder.build(f0)
+    if last0 != l0 or first0 != f0 or overlap is not None:
+        window = builder.build(f0, last=l0)
         state = shift_state(state, window0, window, x_s, points)
 
     # the output: the spans touching the statistics section
@@ -823,7 +898,7 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
         k0, k1 = bounds[j], bounds[j + 1]
         x0 = x_s + v * k0 * dt
         if j > 0:
-            new = builder.build(first)
+            new = builder.build(first, last=plan.last_spans[j])
             state = shift_state(state, window, new, x0, points)
             window = new
         line = window.line._replace(start_position=x0 - window.offset_m)
@@ -861,6 +936,8 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
         del ds.attrs[name]
     ds.attrs.update({
         "domain": "window", "case_toml": dump_case(case), "window_spans": plan.width,
+        "window_spans_most": max(b - a for a, b in zip(plan.first_spans, plan.last_spans,
+                                                       strict=True)),
         "window_spans_behind": plan.spans_behind, "window_spans_ahead": plan.spans_ahead,
         "window_shifts": plan.shifts, "window_systems": len(builder.systems),
         "window_end_impedance_N_s_m": np.asarray(plan.impedance_N_s_m, dtype=float),
