@@ -45,6 +45,11 @@ from pantocat.model.pantograph import Pantograph
 from pantocat.signals.statistics import contact_force_statistics
 
 FIELDS = ("mean_N", "std_N", "max_N", "min_N", "max_uplift_support_mm")
+_LONG_OVERLAP: dict[str, object] = {  # EN 50318's span 40 times, the overlap in the middle
+    "catenary.spans": [{"length": 60.0, "repeat": 40, "dropper_positions": [
+        5.0, 10.5, 17.0, 23.5, 30.0, 36.5, 43.0, 49.5, 55.0]}],
+    "catenary.overlap.first_support": 20, "run.start_position": 240.0,
+    "run.end_position": 2100.0, "statistics.section": [1140.0, 1440.0]}
 CASES = (
     ("en50318-2002", {"run.speed_kmh": 250.0}, "EN 50318, 250 km/h"),
     ("en50318-2002", {"run.speed_kmh": 300.0}, "EN 50318, 300 km/h"),
@@ -58,6 +63,10 @@ CASES = (
      "overlap, 250 km/h, section 600-780 m (the overlap)"),
     ("en50318-overlap", {"statistics.section": [600.0, 780.0]},
      "overlap, 300 km/h, section 600-780 m (the overlap)"),
+    ("en50318-overlap", {**_LONG_OVERLAP, "run.speed_kmh": 250.0},
+     "40 spans, overlap 1200-1380 m, 250 km/h"),
+    ("en50318-overlap", {**_LONG_OVERLAP, "run.speed_kmh": 300.0},
+     "40 spans, overlap 1200-1380 m, 300 km/h"),
 )
 
 
