@@ -50,6 +50,7 @@ _LONG_OVERLAP: dict[str, object] = {  # EN 50318's span 40 times, the overlap in
         5.0, 10.5, 17.0, 23.5, 30.0, 36.5, 43.0, 49.5, 55.0]}],
     "catenary.overlap.first_support": 20, "run.start_position": 240.0,
     "run.end_position": 2100.0, "statistics.section": [1140.0, 1440.0]}
+_LONG_PLAIN = {k: v for k, v in _LONG_OVERLAP.items() if not k.startswith("catenary.overlap")}
 CASES = (
     ("en50318-2002", {"run.speed_kmh": 250.0}, "EN 50318, 250 km/h"),
     ("en50318-2002", {"run.speed_kmh": 300.0}, "EN 50318, 300 km/h"),
@@ -67,6 +68,8 @@ CASES = (
      "40 spans, overlap 1200-1380 m, 250 km/h"),
     ("en50318-overlap", {**_LONG_OVERLAP, "run.speed_kmh": 300.0},
      "40 spans, overlap 1200-1380 m, 300 km/h"),
+    ("en50318-2002", {**_LONG_PLAIN, "run.speed_kmh": 250.0}, "40 spans, no overlap, 250 km/h"),
+    ("en50318-2002", {**_LONG_PLAIN, "run.speed_kmh": 300.0}, "40 spans, no overlap, 300 km/h"),
 )
 
 
@@ -87,7 +90,7 @@ def accuracy(force: list[int] | None = None, names: list[str] | None = None
     if force is not None:
         window.MIN_RETURN_DECAY = 0.0
     for name, changes, label in CASES:
-        if names and name not in names:
+        if names and name not in names and label not in names:
             continue
         case = _case(name, changes)
         out = {}
@@ -108,7 +111,9 @@ def accuracy(force: list[int] | None = None, names: list[str] | None = None
                 worst[f] = max(worst[f], abs(b - a) / max(abs(a), 1e-12) * 100.0)
         attrs = out["window"][2]
         rows.append({"case": label, "domain": attrs.get("domain"),
-                     "spans": attrs.get("window_spans", "-"),
+                     "spans": (f"{attrs['window_spans']} (≤ {attrs['window_spans_most']})"
+                               if attrs.get("window_spans_most", 0) > attrs.get("window_spans", 0)
+                               else attrs.get("window_spans", "-")),
                      "reason": attrs.get("domain_reason", ""), **worst,
                      "cpu_full_s": out["full"][1], "cpu_window_s": out["window"][1]})
         print(json.dumps(rows[-1]), file=sys.stderr, flush=True)

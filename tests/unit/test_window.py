@@ -281,11 +281,17 @@ def test_overlap_reach_is_where_the_anchors_reflections_meet_the_section() -> No
                     2.0 * x_a - front_from - c * t)
     meet = front_from + v * t[np.argmax((front_from + v * t >= wave) & (t > 0.0))]
     assert meet == pytest.approx(s0, abs=2.0 * v * dt)
-    # behind: sent back from rear_to, reflected at x_a, it catches the pantograph at s1
-    wave = np.where(t < (rear_to - x_a) / c, rear_to - c * t, 2.0 * x_a - rear_to + c * t)
-    meet = rear_to + v * t[np.argmax((wave >= rear_to + v * t) & (t > 0.0))]
-    assert meet == pytest.approx(s1, abs=2.0 * v * dt)
-    assert front_to == x_a and rear_from == cat.support_positions[9]
+    # the overlap held from there, on, until the pantograph leaves the section
+    assert front_to == x_a and rear_from == pytest.approx(x_a, abs=1e-9) and rear_to == s1
+    # behind, a section past the overlap (840-1020 m): nothing ahead to fear; a wave sent back
+    # from the reach's start, reflected at x_a, catches the pantograph at the section's start
+    after = pantocat.replace(case, {"statistics.section": [840.0, 1020.0],
+                                    "run.end_position": 1100.0})
+    ((rear_from, rear_to),) = window.overlap_reach(after)
+    wave = np.where(t < (rear_from - x_a) / c, rear_from - c * t, 2.0 * x_a - rear_from + c * t)
+    meet = rear_from + v * t[np.argmax((wave >= rear_from + v * t) & (t > 0.0))]
+    assert meet == pytest.approx(840.0, abs=2.0 * v * dt)
+    assert rear_to == 1020.0
     # the plan holds the overlap whole (spans 9-13) while the pantograph is in the reach
     plan = window.window_plan(case)
     assert all(f <= 9 and last >= 14 for f, last in zip(plan.first_spans[:9],

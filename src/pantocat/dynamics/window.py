@@ -244,12 +244,13 @@ def overlap_reach(case: Case) -> list[tuple[float, float]] | None:
     cut-off, v the speed, the damping memory not counted: it is long at the span-passing
     frequency). Ahead: a wave sent forward at x_e, reflected at the anchor x_a (the overlap's
     last support, the farthest) meets the leading pantograph at x_r when
-    ``x_e = ((c + v) x_r - 2 v x_a) / (c - v)``; with x_r the section's start, from there on
+    ``x_e = ((c + v) x_r - 2 v x_a) / (c - v)``; with x_r the section's start s_0, from there on
     until the pantograph passes x_a (or the trailing one leaves the section). Behind: a wave
-    sent back at x_e from the anchor x_b (the overlap's last support again, the latest) meets
-    the trailing pantograph (``d`` behind) in the section while
-    ``x_e <= (s_1 (c - v) + 2 v x_b) / (c + v) + d``, from the overlap's first support minus a
-    span on.
+    sent back at x_e, reflected at x_a again (the latest), meets the trailing pantograph (``d``
+    behind) at x_r when ``x_e = (x_r (c - v) + 2 v x_a) / (c + v) + d``: from the emission for
+    x_r = max(s_0, x_a) (not before the overlap's first support minus a span) until the trailing
+    pantograph leaves the section (s_1 + d; a reflection still on its way back when the window
+    let the overlap go would be lost), if an emission past that support reaches the section.
 
     Parameters
     ----------
@@ -280,9 +281,10 @@ def overlap_reach(case: Case) -> list[tuple[float, float]] | None:
         front_to = min(x_a, s1 + d_max)
         if front_from <= front_to:
             out.append((front_from, front_to))
-        rear_to = min((s1 * (c - v) + 2.0 * v * x_a) / (c + v) + d_max, s1 + d_max)
-        if x_lo <= rear_to:
-            out.append((x_lo, rear_to))
+        rear_from = max(x_lo, (max(s0, x_a) * (c - v) + 2.0 * v * x_a) / (c + v) + d_max)
+        last_emission = (s1 * (c - v) + 2.0 * v * x_a) / (c + v) + d_max
+        if x_lo <= last_emission and rear_from <= s1 + d_max:
+            out.append((rear_from, s1 + d_max))
     return out
 
 
@@ -770,6 +772,11 @@ def refuse_reason(case: Case, plan: WindowPlan) -> str | None:
         The reason (too little damping, :func:`return_decay` below
         :data:`MIN_RETURN_DECAY`), or None.
     """
+    most = max(b - a for a, b in zip(plan.first_spans, plan.last_spans, strict=True))
+    if most > MAX_RECORDED_SPANS:
+        return (f"the moving window would hold {most} spans to keep the overlap's reflections "
+                f"(statistics far from the overlap; at most {MAX_RECORDED_SPANS}); the full line "
+                "was simulated")
     decay = return_decay(case, plan)
     if decay < MIN_RETURN_DECAY:
         return (f"too little damping for the moving window: a shift's disturbance decays by "
