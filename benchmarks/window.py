@@ -262,7 +262,10 @@ def main() -> None:
     parser.add_argument("--reflection", action="store_true")
     parser.add_argument("--force-window", type=int, nargs=2, default=None,
                         help="--accuracy with this window (behind, ahead), the damping rule off")
-    parser.add_argument("--cases", nargs="+", default=None, help="--accuracy on these only")
+    parser.add_argument("--cases", nargs="+", default=None, help="--accuracy on these only "
+                        "(catalog names or row labels)")
+    parser.add_argument("--no-overlap-reach", action="store_true",
+                        help="--accuracy with the window never holding an overlap whole")
     parser.add_argument("--sizes", type=int, nargs="+", default=None,
                         help="spans behind and ahead, in pairs (e.g. 2 2 3 3 3 4)")
     parser.add_argument("--km", type=float, nargs="+", default=[1.0, 10.0, 50.0])
@@ -278,6 +281,8 @@ def main() -> None:
         print(sizes_table(sizes(args.sizes)))
     if args.cost:
         print(cost_tables(*cost(args.km, args.repeats)))
+    if args.no_overlap_reach:  # what the window gives through an overlap without the reach
+        window.overlap_reach = lambda case: []
     if args.accuracy or not (args.cost or args.reflection or args.sizes):
         print(accuracy_table(accuracy(args.force_window, args.cases)))
 
