@@ -40,7 +40,10 @@ then carried by node position and wire identity, so a section's wires entering t
 second section's at its anchor) come in at rest, and the pantograph passes from one contact
 wire to the other inside a window as in the full model. The first window's static state may be
 that of one section (a window away from the overlap), mapped onto the section's wires; the
-output's spans hold the overlap whole with a span each side.
+output's spans hold the overlap whole with a span each side. The anchored wire ends in the
+overlap reflect what a plain line would carry on: while those reflections can reach a
+pantograph in the statistics section (:func:`overlap_reach`) the window grows to hold the
+overlap whole with a span each side, and shrinks back after it.
 
 Limits: no virtual sensors, and the statistics section at most :data:`MAX_RECORDED_SPANS` spans (support
 uplift and dropper forces are recorded there only). The error against the full model does not
@@ -804,7 +807,9 @@ def simulate_window(case: Case, progress: Callable[[int, int], None] | None = No
         The signals of :func:`pantocat.dynamics.simulate.to_dataset`; supports, droppers and
         nodes are those of the spans touching the statistics section (support uplift and
         dropper forces recorded while they are in the window, 0 before they enter and after they
-        leave). Attributes ``domain = "window"``, ``window_spans``, ``window_spans_behind``,
+        leave). Attributes ``domain = "window"``, ``window_spans``, ``window_spans_most`` (the
+        most spans a window held: more than ``window_spans`` where it held an overlap whole),
+        ``window_spans_behind``,
         ``window_spans_ahead``, ``window_shifts``, ``window_systems`` (distinct factorized
         windows), ``window_end_impedance_N_s_m`` (contact wire, messenger) and ``case_toml`` (the
         case as given). Where the window is refused (too little damping), the full model's
