@@ -45,6 +45,12 @@ from pantocat.model.pantograph import Pantograph
 from pantocat.signals.statistics import contact_force_statistics
 
 FIELDS = ("mean_N", "std_N", "max_N", "min_N", "max_uplift_support_mm")
+_LONG_OVERLAP: dict[str, object] = {  # EN 50318's span 40 times, the overlap in the middle
+    "catenary.spans": [{"length": 60.0, "repeat": 40, "dropper_positions": [
+        5.0, 10.5, 17.0, 23.5, 30.0, 36.5, 43.0, 49.5, 55.0]}],
+    "catenary.overlap.first_support": 20, "run.start_position": 240.0,
+    "run.end_position": 2100.0, "statistics.section": [1140.0, 1440.0]}
+_LONG_PLAIN = {k: v for k, v in _LONG_OVERLAP.items() if not k.startswith("catenary.overlap")}
 CASES = (
     ("en50318-2002", {"run.speed_kmh": 250.0}, "EN 50318, 250 km/h"),
     ("en50318-2002", {"run.speed_kmh": 300.0}, "EN 50318, 300 km/h"),
@@ -52,7 +58,18 @@ CASES = (
     ("fokstua-s20c1", {}, "Fokstua, WBL88, 130 km/h"),
     ("fokstua-s20c1", {"pantograph": "wbl85"}, "Fokstua, WBL85, 130 km/h"),
     ("en50318-two-pantographs", {}, "two pantographs 200 m apart, 320 km/h"),
+    ("en50318-overlap", {"run.speed_kmh": 250.0}, "three-span overlap, 250 km/h"),
     ("en50318-overlap", {}, "three-span overlap, 300 km/h"),
+    ("en50318-overlap", {"run.speed_kmh": 250.0, "statistics.section": [600.0, 780.0]},
+     "overlap, 250 km/h, section 600-780 m (the overlap)"),
+    ("en50318-overlap", {"statistics.section": [600.0, 780.0]},
+     "overlap, 300 km/h, section 600-780 m (the overlap)"),
+    ("en50318-overlap", {**_LONG_OVERLAP, "run.speed_kmh": 250.0},
+     "40 spans, overlap 1200-1380 m, 250 km/h"),
+    ("en50318-overlap", {**_LONG_OVERLAP, "run.speed_kmh": 300.0},
+     "40 spans, overlap 1200-1380 m, 300 km/h"),
+    ("en50318-2002", {**_LONG_PLAIN, "run.speed_kmh": 250.0}, "40 spans, no overlap, 250 km/h"),
+    ("en50318-2002", {**_LONG_PLAIN, "run.speed_kmh": 300.0}, "40 spans, no overlap, 300 km/h"),
 )
 
 
@@ -73,7 +90,7 @@ def accuracy(force: list[int] | None = None, names: list[str] | None = None
     if force is not None:
         window.MIN_RETURN_DECAY = 0.0
     for name, changes, label in CASES:
-        if names and name not in names:
+        if names and name not in names and label not in names:
             continue
         case = _case(name, changes)
         out = {}
@@ -94,7 +111,9 @@ def accuracy(force: list[int] | None = None, names: list[str] | None = None
                 worst[f] = max(worst[f], abs(b - a) / max(abs(a), 1e-12) * 100.0)
         attrs = out["window"][2]
         rows.append({"case": label, "domain": attrs.get("domain"),
-                     "spans": attrs.get("window_spans", "-"),
+                     "spans": (f"{attrs['window_spans']} (≤ {attrs['window_spans_most']})"
+                               if attrs.get("window_spans_most", 0) > attrs.get("window_spans", 0)
+                               else attrs.get("window_spans", "-")),
                      "reason": attrs.get("domain_reason", ""), **worst,
                      "cpu_full_s": out["full"][1], "cpu_window_s": out["window"][1]})
         print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
@@ -243,7 +262,10 @@ def main() -> None:
     parser.add_argument("--reflection", action="store_true")
     parser.add_argument("--force-window", type=int, nargs=2, default=None,
                         help="--accuracy with this window (behind, ahead), the damping rule off")
-    parser.add_argument("--cases", nargs="+", default=None, help="--accuracy on these only")
+    parser.add_argument("--cases", nargs="+", default=None, help="--accuracy on these only "
+                        "(catalog names or row labels)")
+    parser.add_argument("--no-overlap-reach", action="store_true",
+                        help="--accuracy with the window never holding an overlap whole")
     parser.add_argument("--sizes", type=int, nargs="+", default=None,
                         help="spans behind and ahead, in pairs (e.g. 2 2 3 3 3 4)")
     parser.add_argument("--km", type=float, nargs="+", default=[1.0, 10.0, 50.0])
@@ -259,6 +281,8 @@ def main() -> None:
         print(sizes_table(sizes(args.sizes)))
     if args.cost:
         print(cost_tables(*cost(args.km, args.repeats)))
+    if args.no_overlap_reach:  # what the window gives through an overlap without the reach
+        window.overlap_reach = lambda case: []
     if args.accuracy or not (args.cost or args.reflection or args.sizes):
         print(accuracy_table(accuracy(args.force_window, args.cases)))
 
