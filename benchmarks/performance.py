@@ -181,7 +181,8 @@ def batch_row(case: object, count: int, workers: int) -> dict[str, float]:
         summary = run_batch(case, samples, Path(tmp) / "batch", workers=workers, signals=False)
         wall = time.perf_counter() - start
     failed = sum(1 for s in summary.samples if s.status != "ok")
-    simulated = count * case.run.n_steps * case.run.time_step
+    # the seconds each sample integrated (the trimmed pass under the default domain)
+    simulated = sum(float(s.statistics["simulated_s"]) for s in summary.samples if s.statistics)
     stepping = sum(float(s.statistics["wall_s"]) for s in summary.samples if s.statistics)
     return {"wall": wall, "simulated": simulated, "peak_gb": memory.peak_bytes / 1e9,
             "failed": failed, "stepping_share": stepping / (wall * workers)}
@@ -241,7 +242,8 @@ def main() -> str:
         batch[count] = batch_row(base, count, args.workers)
         r = batch[count]
         add("(c)", f"{count} geometry-irregular samples, {args.workers} processes, end to end "
-            "(statistics written, not signals)",
+            "(statistics written, not signals; the default trimmed domain: realtime factor of "
+            "the seconds integrated)",
             r["wall"], r["simulated"], count,
             f"time stepping {100 * r['stepping_share']:.0f} % of the processes' time; "
             f"{r['failed']:.0f} failed; (e) peak memory {r['peak_gb']:.2f} GB")
