@@ -183,6 +183,15 @@ class DomainReport:
         }
 
 
+def fastest_wave_speed(catenary: Catenary, frequency_hz: float) -> float:
+    """The fastest transverse wave speed c [m/s] of the catenary's contact and messenger wires up
+    to ``frequency_hz``: the larger of their group speeds there (:func:`group_speed`, bending
+    makes it grow with frequency) and their string speeds sqrt(T / ρA)."""
+    return max(group_speed(catenary.contact_wire, frequency_hz),
+               group_speed(catenary.messenger_wire, frequency_hz),
+               catenary.contact_wire.wave_speed, catenary.messenger_wire.wave_speed)
+
+
 def group_speed(wire: Wire, frequency_hz: float) -> float:
     """Group speed [m/s] of transverse waves on a tensioned Euler–Bernoulli wire.
 
@@ -319,8 +328,7 @@ def trimmed_domain(case: Case, tolerance: float = DEFAULT_TOLERANCE,
     d_max = distances[-1]
     v = run.speed
     f_cut = stats.filter_cutoff
-    c = max(group_speed(cat.contact_wire, f_cut), group_speed(cat.messenger_wire, f_cut),
-            cat.contact_wire.wave_speed, cat.messenger_wire.wave_speed)
+    c = fastest_wave_speed(cat, f_cut)
     sigma = decay_rate(cat.damping.alpha, cat.damping.beta, v / longest)
     tau_mem = math.log(1.0 / tolerance) / sigma if sigma > 0.0 else math.inf
     x_s = run.start_position

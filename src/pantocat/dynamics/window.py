@@ -69,7 +69,7 @@ from pantocat.dynamics.domain import (
     MARGIN_SPANS,
     DomainReport,
     decay_rate,
-    group_speed,
+    fastest_wave_speed,
     shift_result,
     trim_case,
 )
@@ -89,7 +89,7 @@ from pantocat.statics.equilibrium import StaticSolver, contact_wire_element
 from pantocat.statics.form_finding import StaticConfiguration, form_find
 from pantocat.system.build import build_system
 from pantocat.system.integrators import IntegratorCoefficients
-from pantocat.system.overlap import SECTION_COMPONENTS, section_catenaries
+from pantocat.system.overlap import SECTION_COMPONENTS, merged_configuration, section_catenaries
 from pantocat.system.shared import SharedSystem, shared_key
 
 DEFAULT_SPANS_AHEAD = MARGIN_SPANS + 2
@@ -271,8 +271,7 @@ def overlap_reach(case: Case) -> list[tuple[float, float]] | None:
         return None
     supports = np.asarray(cat.support_positions, dtype=float)
     f_cut = case.statistics.filter_cutoff
-    c = max(group_speed(cat.contact_wire, f_cut), group_speed(cat.messenger_wire, f_cut),
-            cat.contact_wire.wave_speed, cat.messenger_wire.wave_speed)
+    c = fastest_wave_speed(cat, f_cut)
     v = case.run.speed
     d_max = float(case.train.pantograph_distances[-1])
     s0, s1 = (float(x) for x in case.statistics.section)
@@ -564,20 +563,7 @@ def overlap_window_system(case: Case, first: int, last: int, free_ends: tuple[bo
         droppers=droppers, contact_wire_static=static, support_contact_dof=support_contact_dof,
         reference_height=cat.contact_wire_height, contact_wire_dof=contact_wire_dof,
         shared_contact=False)
-    configurations = [item[1] for item in parts if item is not None]
-    lower = np.where(static[0, :, :1] <= static[1, :, :1], static[0], static[1])
-    configuration = StaticConfiguration(
-        contact_wire=lower,
-        messenger_wire=np.full((n, 2), np.nan),
-        dropper_force=np.concatenate([c.dropper_force for c in configurations]),
-        dropper_length=np.concatenate([c.dropper_length for c in configurations]),
-        dropper_stiffness=np.concatenate([c.dropper_stiffness for c in configurations]),
-        steady_arm_force=np.concatenate([c.steady_arm_force for c in configurations]),
-        messenger_support_force=np.concatenate([c.messenger_support_force
-                                                for c in configurations]),
-        contact_wire_target=np.concatenate([c.contact_wire_target for c in configurations]),
-    )
-    return system, configuration
+    return system, merged_configuration(static, [item[1] for item in parts if item is not None])
 
 
 class _Builder:
@@ -731,7 +717,8 @@ def shift_state(state: kernels.State, old: _Window, new: _Window, x_ref_m: float
 MIN_RETURN_DECAY = 0.3
 """Least σ(f_cut) τ_back of an accepted window: what a shift disturbs at the front end must
 decay by this many e-folds at the filter's cut-off before it is back at the pantograph
-(measured: EN 50318 0.6-0.75 meets 1 %; Fokstua, β = 6e-6 s, 0.07 misses it by 3-13 %)."""
+(default window, :func:`return_decay`: EN 50318 0.92 and benchmark-55m 0.80 meet 1 %;
+Fokstua, β = 6.13e-6 s, 0.09 misses it by 3-13 %, docs/numerics.md)."""
 
 
 def return_decay(case: Case, plan: WindowPlan) -> float:
@@ -753,8 +740,7 @@ def return_decay(case: Case, plan: WindowPlan) -> float:
     """
     cat = case.catenary
     f_cut = case.statistics.filter_cutoff
-    c = max(group_speed(cat.contact_wire, f_cut), group_speed(cat.messenger_wire, f_cut),
-            cat.contact_wire.wave_speed, cat.messenger_wire.wave_speed)
+    c = fastest_wave_speed(cat, f_cut)
     back = plan.spans_ahead * float(max(cat.span_lengths)) / (c + case.run.speed)
     return decay_rate(cat.damping.alpha, cat.damping.beta, f_cut) * back
 

@@ -173,11 +173,19 @@ def build_overlap_system(catenary: Catenary, element_length: float
         droppers=droppers, contact_wire_static=static, support_contact_dof=support_contact_dof,
         reference_height=catenary.contact_wire_height, contact_wire_dof=contact_wire_dof,
         shared_contact=False)
-    configurations = [c for _, c, _, _ in parts]
+    return system, merged_configuration(static, [c for _, c, _, _ in parts])
+
+
+def merged_configuration(static: NDArray[np.float64],
+                         configurations: list[StaticConfiguration]) -> StaticConfiguration:
+    """The static configuration of an overlap system from its sections' own: the lower of the
+    two contact wires at each node (``static``, shape (2, n, 2), :data:`ABSENT_HEIGHT` where a
+    section has no node) and the sections' dropper, steady-arm and support values in section
+    order (the order of the merged dropper table). The messenger heights are not merged (NaN)."""
     lower = np.where(static[0, :, :1] <= static[1, :, :1], static[0], static[1])
-    configuration = StaticConfiguration(
+    return StaticConfiguration(
         contact_wire=lower,
-        messenger_wire=np.full((n, 2), np.nan),
+        messenger_wire=np.full((static.shape[1], 2), np.nan),
         dropper_force=np.concatenate([c.dropper_force for c in configurations]),
         dropper_length=np.concatenate([c.dropper_length for c in configurations]),
         dropper_stiffness=np.concatenate([c.dropper_stiffness for c in configurations]),
@@ -186,5 +194,4 @@ def build_overlap_system(catenary: Catenary, element_length: float
                                                 for c in configurations]),
         contact_wire_target=np.concatenate([c.contact_wire_target for c in configurations]),
     )
-    return system, configuration
 
