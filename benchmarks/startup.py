@@ -1,14 +1,34 @@
-"""Start-up of a run in a fresh process, phase by phase; prints one JSON object.
+"""Start-up of a run in a fresh process, phase by phase, and the first run's JIT compilation.
 
-Phases: ``import_s`` (the modules a run needs), ``setup_s`` (case, mesh, form finding, assembly,
-factorizations, influence columns, initial statics; cold, it includes compiling the set-up's
-kernels), ``jit_s`` (compilation of the time loop, or loading it from Numba's cache),
-``first_step_s`` (from this script's first statement to the first time step; the interpreter's
-own start-up comes before it, and ``benchmarks/performance.py`` times the whole process from
-outside). Run it twice with the same ``NUMBA_CACHE_DIR``: the first (cold) compiles, the second
-(warm) loads the cache; ``benchmarks/performance.py`` row (f) does exactly that.
+Three modes:
 
-Run: ``python benchmarks/startup.py [CASE]``
+- ``python benchmarks/startup.py [CASE]``: the probe of ``benchmarks/performance.py`` row (f):
+  one JSON object with ``import_s`` (the modules a run needs), ``setup_s`` (case, mesh, form
+  finding, assembly, factorizations, influence columns, initial statics; cold, it includes
+  compiling the set-up's kernels), ``jit_s`` (compilation of the time loop, or loading it from
+  Numba's cache) and ``first_step_s`` (from this script's first statement to the first time
+  step). Run it twice with the same ``NUMBA_CACHE_DIR``: the first (cold) compiles, the second
+  (warm) loads the cache.
+- ``python benchmarks/startup.py --run CASE``: what ``pantocat run CASE`` does
+  (:func:`pantocat.workflows.run_case`), in this process, split into phases, with wall and CPU
+  time [s] of each: ``import`` (``pantocat.cli`` and ``pantocat.workflows``), ``case``
+  (``load_case``), ``checks`` (output and cost checks), ``domain`` (the trimming rule),
+  ``setup`` (``simulate.prepare``: mesh, statics, factorizations, influence columns),
+  ``stepping`` (``integrate``), ``dataset`` (``to_dataset``), ``statistics``, ``figure`` and
+  ``writing`` (the rest of ``write_run``: ``result.nc``, JSON, TOML); ``jit`` is every Numba
+  compilation or cache load, taken out of the phase it happened in. With ``--functions`` it
+  adds each compiled function's signatures and exclusive CPU time (callees' compilations
+  taken out), and which functions were compiled although a cache entry was expected.
+- ``python benchmarks/startup.py --report [--compare SRC] [--write PAGE]``: the tables of
+  ``docs/performance.md`` (issue 18, start-up): ``pantocat --help`` and the run's imports by
+  package, the cold (empty ``NUMBA_CACHE_DIR``) and cached ``pantocat run`` of
+  ``tests/data/small_case.toml`` and ``en50318-2002`` by phase, and the cold run's compilation
+  by function. ``--compare SRC`` measures the package at ``SRC`` (e.g. a ``git worktree`` of
+  the commit before) too, each measurement alternating between the two (fresh processes,
+  interleaved), best and median of ``--rounds``.
+
+Wall times on a shared machine are upper bounds; CPU time (``time.process_time``) is what to
+compare. Run it under ``nice -n 10`` where other jobs share the machine.
 """
 
 from __future__ import annotations
@@ -16,12 +36,33 @@ from __future__ import annotations
 import time
 
 T0 = time.perf_counter()
+C0 = time.process_time()
 
+import argparse  # noqa: E402
 import json  # noqa: E402
+import os  # noqa: E402
+import re  # noqa: E402
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
 import sys  # noqa: E402
+import tempfile  # noqa: E402
+from collections import defaultdict  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+CASES = (str(ROOT / "tests" / "data" / "small_case.toml"), "en50318-2002")
+PHASES = ("interpreter", "import", "case", "checks", "domain", "setup", "jit", "stepping",
+          "dataset", "statistics", "figure", "writing", "other")
+# third-party packages whose import cost the report lists on their own
+PACKAGES = ("numpy", "scipy", "pandas", "pyarrow", "xarray", "numba", "llvmlite", "matplotlib",
+            "pydantic", "h5netcdf", "h5py", "plotly", "duckdb")
+BEGIN = "<!-- startup benchmark: benchmarks/startup.py -->"
+END = "<!-- end of startup benchmark -->"
 
 
-def main() -> dict[str, float]:
+def first_step() -> dict[str, float]:
+    """The probe of ``benchmarks/performance.py`` row (f) (see the module docstring)."""
     start = time.perf_counter()
     from pantocat.dynamics import _kernels as kernels
     from pantocat.dynamics import simulate
@@ -38,10 +79,285 @@ def main() -> dict[str, float]:
     kernels.run_steps(prepared.operator, prepared.line, prepared.points, prepared.droppers,
                       prepared.pantograph, state, work, rec, 0, 0)
     compiled = time.perf_counter()
-    out = {"import_s": imported - start, "setup_s": ready - imported, "jit_s": compiled - ready,
-           "first_step_s": compiled - T0}
-    print(json.dumps(out))
+    return {"import_s": imported - start, "setup_s": ready - imported, "jit_s": compiled - ready,
+            "first_step_s": compiled - T0}
+
+
+class PhaseClock:
+    """Wall and CPU time per phase, exclusive: a phase entered inside another is taken out of
+    it; ``jit`` (Numba's ``Dispatcher.compile``: a compilation or a cache load) likewise, and
+    per compiled function with its callees' compilations taken out."""
+
+    def __init__(self) -> None:
+        self.wall: dict[str, float] = defaultdict(float)
+        self.cpu: dict[str, float] = defaultdict(float)
+        self.stack: list[list[Any]] = []  # [phase, wall start, cpu start, child wall, child cpu]
+        self.functions: dict[str, dict[str, Any]] = {}
+        self.jit_stack: list[list[Any]] = []
+
+    def enter(self, phase: str) -> None:
+        self.stack.append([phase, time.perf_counter(), time.process_time(), 0.0, 0.0])
+
+    def leave(self) -> None:
+        phase, w0, c0, cw, cc = self.stack.pop()
+        dw, dc = time.perf_counter() - w0, time.process_time() - c0
+        self.wall[phase] += dw - cw
+        self.cpu[phase] += dc - cc
+        if self.stack:
+            self.stack[-1][3] += dw
+            self.stack[-1][4] += dc
+
+    def wrap(self, module: Any, name: str, phase: str) -> None:
+        inner = getattr(module, name)
+
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            self.enter(phase)
+            try:
+                return inner(*args, **kwargs)
+            finally:
+                self.leave()
+
+        setattr(module, name, timed)
+
+    def watch_numba(self) -> None:
+        """Time every ``Dispatcher.compile`` (first call with a new signature)."""
+        from numba.core import dispatcher
+
+        original = dispatcher.Dispatcher.compile
+        clock = self
+
+        def compile(disp: Any, sig: Any) -> Any:
+            known = len(disp.overloads)
+            hits = sum(disp._cache_hits.values())
+            clock.enter("jit")
+            clock.jit_stack.append([time.process_time(), 0.0])
+            try:
+                return original(disp, sig)
+            finally:
+                c0, child = clock.jit_stack.pop()
+                spent = time.process_time() - c0
+                if clock.jit_stack:
+                    clock.jit_stack[-1][1] += spent
+                clock.leave()
+                if len(disp.overloads) > known:  # not a signature it already had
+                    name = disp.py_func.__module__ + "." + disp.py_func.__qualname__
+                    entry = clock.functions.setdefault(
+                        name, {"signatures": 0, "cpu_s": 0.0, "compiled": 0, "loaded": 0})
+                    entry["signatures"] += 1
+                    entry["cpu_s"] += spent - child
+                    entry["loaded" if sum(disp._cache_hits.values()) > hits else "compiled"] += 1
+
+        dispatcher.Dispatcher.compile = compile  # type: ignore[method-assign]
+
+
+def run_phases(case: str, functions: bool) -> dict[str, Any]:
+    """``pantocat run CASE`` (``run_case``) in this process, by phase (module docstring)."""
+    clock = PhaseClock()
+    clock.enter("import")
+    import pantocat.cli  # noqa: F401  (what `pantocat run` imports before the command runs)
+    import pantocat.workflows as workflows
+    from pantocat.dynamics import simulate
+    from pantocat.io import results
+
+    clock.leave()
+    clock.watch_numba()
+    for module, name, phase in (
+            (workflows, "load_case", "case"), (workflows, "check_output", "checks"),
+            (workflows, "check_cost", "checks"), (simulate, "trimmed_domain", "domain"),
+            (simulate, "trim_case", "domain"), (simulate, "prepare", "setup"),
+            (simulate, "integrate", "stepping"), (simulate, "to_dataset", "dataset"),
+            (simulate, "shift_result", "dataset"),
+            (workflows, "plausibility_warnings", "statistics"),
+            (workflows, "_section_mean", "statistics"),
+            (results, "contact_force_statistics", "statistics"),
+            (workflows, "_run_figures", "figure"), (workflows, "write_run", "writing")):
+        clock.wrap(module, name, phase)
+    with tempfile.TemporaryDirectory() as tmp:
+        clock.enter("other")
+        workflows.run_case(case, Path(tmp) / "out")
+        clock.leave()
+    out: dict[str, Any] = {
+        "wall": dict(clock.wall), "cpu": dict(clock.cpu),
+        "script_wall_s": time.perf_counter() - T0, "script_cpu_s": time.process_time() - C0,
+        "compiled": sorted(n for n, f in clock.functions.items() if f["compiled"]),
+        "loaded": sorted(n for n, f in clock.functions.items() if f["loaded"])}
+    if functions:
+        out["functions"] = clock.functions
     return out
+
+
+def _process(src: str | None, args: list[str], env: dict[str, str] | None = None,
+             ) -> tuple[float, str, str]:
+    """Run ``python ARGS`` in a fresh process with ``src`` first on the path; wall [s], out."""
+    env = dict(os.environ if env is None else env)
+    if src is not None:
+        env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, *args], env=env, capture_output=True, text=True,
+                          check=True, cwd=ROOT)
+    return time.perf_counter() - start, done.stdout, done.stderr
+
+
+def import_packages(src: str | None, code: str) -> dict[str, float]:
+    """``python -X importtime -c CODE``: self time [s] summed by package (the ones in
+    :data:`PACKAGES`, ``pantocat``, the standard library and the rest as ``other``)."""
+    _, _, err = _process(src, ["-X", "importtime", "-c", code])
+    by: dict[str, float] = defaultdict(float)
+    for line in err.splitlines():
+        m = re.match(r"import time:\s+(\d+) \|\s+\d+ \|( *)(\S+)", line)
+        if not m:
+            continue
+        root = m.group(3).split(".")[0]
+        key = root if root in PACKAGES or root == "pantocat" else (
+            "stdlib" if root in sys.stdlib_module_names or root.startswith("_") else "other")
+        by[key] += int(m.group(1)) / 1e6
+    return dict(by)
+
+
+def report(compare: str | None, rounds: int) -> str:
+    """All the tables (module docstring), this tree against ``compare`` where given."""
+    here = str(ROOT / "src")
+    trees = [("after", here)] + ([("before", compare)] if compare else [])
+    samples: dict[tuple[str, str], list[float]] = defaultdict(list)
+    runs: dict[tuple[str, str, str], list[dict[str, Any]]] = defaultdict(list)
+    imports: dict[str, dict[str, float]] = {}
+
+    def add(key: tuple[str, str], value: float) -> None:
+        samples[key].append(value)
+
+    for r in range(rounds):
+        for label, src in trees if r % 2 == 0 else trees[::-1]:  # interleaved, alternating
+            add((label, "python -c pass"), _process(src, ["-c", "pass"])[0])
+            add((label, "python -c 'import pantocat'"),
+                _process(src, ["-c", "import pantocat"])[0])
+            add((label, "pantocat --help"), _process(src, ["-m", "pantocat", "--help"])[0])
+            add((label, "import pantocat.workflows (what a run imports)"),
+                _process(src, ["-c", "import pantocat.cli, pantocat.workflows"])[0])
+            if r == 0:
+                imports[label] = import_packages(src, "import pantocat.cli, pantocat.workflows")
+            for case in CASES:
+                with tempfile.TemporaryDirectory() as tmp:
+                    env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
+                    for state in ("cold", "cached") if r == 0 else ("cached",):
+                        wall, out, _ = _process(src, [__file__, "--run", case, "--functions"],
+                                                env)
+                        row = json.loads(out.strip().splitlines()[-1])
+                        row["wall"]["interpreter"] = wall - row["script_wall_s"]
+                        row["process_wall_s"] = wall
+                        runs[(label, case, state)].append(row)
+                        print(f"{label} {Path(case).stem} {state}: {wall:.2f} s wall, "
+                              f"{row['script_cpu_s']:.2f} s CPU", file=sys.stderr, flush=True)
+
+    def cell(values: list[float]) -> str:
+        return f"{min(values):.2f} / {statistics.median(values):.2f}"
+
+    labels = [label for label, _ in trees]
+    text = ["Process wall [s], best / median of "
+            f"{rounds} fresh processes{' per tree, interleaved' if compare else ''}:\n",
+            "| command | " + " | ".join(labels) + " |",
+            "| --- |" + " --- |" * len(labels)]
+    for what in dict.fromkeys(k[1] for k in samples):
+        text.append(f"| `{what}` | " + " | ".join(cell(samples[(lab, what)]) for lab in labels)
+                    + " |")
+    text += ["", "Import self time [s] by package of `import pantocat.cli, pantocat.workflows` "
+             "(`python -X importtime`, one process, wall):\n",
+             "| package | " + " | ".join(labels) + " |", "| --- |" + " --- |" * len(labels)]
+    packages = sorted({p for d in imports.values() for p in d},
+                      key=lambda p: -max(d.get(p, 0.0) for d in imports.values()))
+    for p in packages:
+        text.append(f"| {p} | " + " | ".join(f"{imports[lab].get(p, 0.0):.3f}" for lab in labels)
+                    + " |")
+    text.append("| total | " + " | ".join(f"{sum(imports[lab].values()):.3f}" for lab in labels)
+                + " |")
+    for case in CASES:
+        name = Path(case).name if case.endswith(".toml") else case
+        text += ["", f"`pantocat run {name}` by phase, CPU [s] (cold: empty Numba cache, "
+                 f"one process; cached: best / median of {rounds}); interpreter and total: "
+                 "wall:\n",
+                 "| phase | " + " | ".join(f"{lab} cold | {lab} cached" for lab in labels) + " |",
+                 "| --- |" + " --- | --- |" * len(labels)]
+        for phase in (*PHASES, "total"):
+            cells = []
+            for lab in labels:
+                for state in ("cold", "cached"):
+                    rows = runs[(lab, case, state)]
+                    if phase == "total":
+                        vals = [r["process_wall_s"] for r in rows]
+                    elif phase == "interpreter":
+                        vals = [r["wall"].get(phase, 0.0) for r in rows]
+                    else:
+                        vals = [r["cpu"].get(phase, 0.0) for r in rows]
+                    cells.append(cell(vals) if state == "cached" else f"{vals[0]:.2f}")
+            text.append(f"| {phase} | " + " | ".join(cells) + " |")
+        for lab in labels:
+            compiled = sorted({f for r in runs[(lab, case, "cached")] for f in r["compiled"]})
+            text.append(f"\n{lab}, cached run: functions compiled although cached: "
+                        + (", ".join(f"`{f}`" for f in compiled) if compiled else "none") + ".")
+    text += ["", "Cold run of `en50318-2002`: compilation by function, CPU [s] exclusive of "
+             "the callees' compilations (Numba compiles a callee first, then links and "
+             "re-optimises it into each caller), ≥ 0.2 s or more than one signature:\n",
+             "| function | " + " | ".join(f"{lab} signatures | {lab} CPU" for lab in labels)
+             + " |", "| --- |" + " --- | --- |" * len(labels)]
+    funcs = {lab: runs[(lab, CASES[1], "cold")][0]["functions"] for lab in labels}
+    names = sorted({n for f in funcs.values() for n in f},
+                   key=lambda n: -max(f.get(n, {}).get("cpu_s", 0.0) for f in funcs.values()))
+    rest = dict.fromkeys(labels, 0.0)
+    for n in names:
+        shown = any(f.get(n, {}).get("cpu_s", 0.0) >= 0.2 or f.get(n, {}).get("signatures", 0) > 1
+                    for f in funcs.values())
+        if not shown:
+            for lab in labels:
+                rest[lab] += funcs[lab].get(n, {}).get("cpu_s", 0.0)
+            continue
+        short = n.replace("pantocat.dynamics.", "").replace(".<locals>", "")
+        text.append(f"| `{short}` | " + " | ".join(
+            f"{funcs[lab][n]['signatures']} | {funcs[lab][n]['cpu_s']:.2f}" if n in funcs[lab]
+            else "- | -" for lab in labels) + " |")
+    text.append("| the rest | " + " | ".join(f" | {rest[lab]:.2f}" for lab in labels) + " |")
+    text.append("| total | " + " | ".join(
+        f"{sum(v['signatures'] for v in funcs[lab].values())} | "
+        f"{sum(v['cpu_s'] for v in funcs[lab].values()):.2f}" for lab in labels) + " |")
+    return "\n".join(text) + "\n"
+
+
+def write_section(path: Path, body: str, intro: str) -> None:
+    """Replace (or append) this benchmark's section of ``path``, leaving the rest as it is."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from performance import machine
+
+    text = (f"{BEGIN}\n## Issue 18: first-run compilation and start-up\n\n{intro}\n\n{body}\n"
+            f"Machine: {machine()}; shared with other jobs while it ran (wall times are upper "
+            f"bounds; compare CPU).\n{END}\n")
+    old = path.read_text(encoding="utf-8") if path.is_file() else "# Performance\n"
+    pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END) + "\n?", re.S)
+    new = pattern.sub(lambda _: text, old) if pattern.search(old) else (
+        old.rstrip("\n") + "\n\n" + text)
+    path.write_text(new, encoding="utf-8")
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or not argv[0].startswith("--"):
+        print(json.dumps(first_step()))
+        return
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", default=None, help="one run by phase, as JSON (internal)")
+    parser.add_argument("--functions", action="store_true", help="with --run: by function")
+    parser.add_argument("--report", action="store_true", help="the tables")
+    parser.add_argument("--compare", default=None, help="with --report: a src/ to compare")
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--write", type=Path, default=None)
+    parser.add_argument("--intro", type=Path, default=None,
+                        help="with --write: a file with the section's text above the tables")
+    args = parser.parse_args(argv)
+    if args.run is not None:
+        print(json.dumps(run_phases(args.run, args.functions)))
+        return
+    body = report(args.compare, args.rounds)
+    print(body)
+    if args.write is not None:
+        intro = args.intro.read_text(encoding="utf-8").strip() if args.intro else ""
+        write_section(args.write, body, intro)
 
 
 if __name__ == "__main__":

@@ -966,7 +966,13 @@ def dropper_columns(op: LinearOperator, mw_dof: NDArray[np.int64], cw_dof: NDArr
         source[first:last + 1] = 0.0
     values = np.empty(ptr[n_d])
     for d in range(n_d):
-        values[ptr[d]:ptr[d + 1]] = chunks[d]
+        # element by element, not values[a:b] = chunk: an array assigned to a slice compiles
+        # Numba's shape-mismatch error message (string formatting), about 10 % of the first
+        # run's compilation (benchmarks/startup.py)
+        chunk = chunks[d]
+        start = ptr[d]
+        for i in range(chunk.size):
+            values[start + i] = chunk[i]
     return starts, ptr, values
 
 
@@ -1737,7 +1743,9 @@ def run_steps(op: LinearOperator, line: ContactLine, points: ContactPoints, drop
     n_c = points.offset.size
     n_w = points.dofs.shape[1]
     varying_weights = points.weights.shape[0] > 1
-    n_panto = points.pantograph.max() + 1
+    n_panto = 0  # points.pantograph.max() + 1, without compiling NumPy's reduction for it
+    for c in range(n_c):
+        n_panto = max(n_panto, points.pantograph[c] + 1)
     moving_load = line.moving_load
     slack_modelled = drop.slack_modelled
     counters = rec.counters

@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.interpolate
 from numpy.typing import ArrayLike
 
 from pantocat.errors import CaseError
@@ -38,6 +38,9 @@ from pantocat.mechanism.kinematics import (
 )
 from pantocat.model.linkage import SingleArmLinkage
 
+if TYPE_CHECKING:
+    import scipy.interpolate
+
 
 @dataclass(frozen=True)
 class SpringState:
@@ -50,6 +53,11 @@ class SpringState:
 
 
 def _cam(linkage: SingleArmLinkage) -> scipy.interpolate.CubicSpline:
+    # imported here, not at the top: loading a case imports this module (pantocat.io.case_file),
+    # and scipy.interpolate (with the scipy.optimize, spatial and special it pulls in) costs a
+    # run that has no linkage a quarter of a second; only a linkage's cam needs it
+    import scipy.interpolate
+
     return scipy.interpolate.CubicSpline(np.radians(linkage.cam_angles), np.asarray(linkage.cam_radii),
                        bc_type="natural")
 
