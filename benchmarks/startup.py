@@ -26,6 +26,10 @@ Three modes:
   by function. ``--compare SRC`` measures the package at ``SRC`` (e.g. a ``git worktree`` of
   the commit before) too, each measurement alternating between the two (fresh processes,
   interleaved), best and median of ``--rounds``.
+- ``python benchmarks/startup.py --ab SRC``: the time loop ``run_steps`` of this tree against
+  the one in ``SRC`` (loaded beside it), in one process, interleaved: time per step (wall and
+  thread CPU) and whether the contact forces are bit-identical (``benchmarks/kernel_ab.py``'s
+  ``compare`` and ``agreement``), on the EN 50318 case with one and two pantographs.
 
 Wall times on a shared machine are upper bounds; CPU time (``time.process_time``) is what to
 compare. Run it under ``nice -n 10`` where other jobs share the machine.
@@ -320,6 +324,37 @@ def report(compare: str | None, rounds: int) -> str:
     return "\n".join(text) + "\n"
 
 
+def loop_ab(before_src: str, rounds: int, steps: int) -> str:
+    """The time loop of this tree against the one of ``before_src`` (its ``_kernels.py`` loaded
+    beside this one), on the EN 50318 case: time per step interleaved in this process and the
+    contact force of both over ``steps`` steps (``benchmarks/kernel_ab.py``'s tables)."""
+    import importlib.util
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    import kernel_ab
+
+    from pantocat.dynamics import _kernels as kernels
+    from pantocat.dynamics.simulate import prepare
+    from pantocat.io.case_file import load_case
+
+    spec = importlib.util.spec_from_file_location(
+        "_kernels_before", Path(before_src) / "pantocat" / "dynamics" / "_kernels.py")
+    assert spec is not None and spec.loader is not None
+    before = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(before)
+    tables = []
+    for name in ("en50318-2002", "en50318-two-pantographs"):
+        prepared = prepare(load_case(name))
+        variants = {
+            f"{name}, before": kernel_ab.Variant(before.run_steps, prepared.operator,
+                                                 prepared.line, prepared.droppers),
+            f"{name}, after": kernel_ab.Variant(kernels.run_steps, prepared.operator,
+                                                prepared.line, prepared.droppers)}
+        tables.append(kernel_ab.compare(prepared, variants, "time loop", rounds, steps))
+        tables.append(kernel_ab.agreement(prepared, variants, steps))
+    return "\n\n".join(tables)
+
+
 def write_section(path: Path, body: str, intro: str) -> None:
     """Replace (or append) this benchmark's section of ``path``, leaving the rest as it is."""
     sys.path.insert(0, str(Path(__file__).parent))
@@ -345,6 +380,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--functions", action="store_true", help="with --run: by function")
     parser.add_argument("--report", action="store_true", help="the tables")
     parser.add_argument("--compare", default=None, help="with --report: a src/ to compare")
+    parser.add_argument("--ab", default=None,
+                        help="time loop A/B against the _kernels.py of this src/ (one process)")
+    parser.add_argument("--steps", type=int, default=1000, help="with --ab: steps per run")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--write", type=Path, default=None)
     parser.add_argument("--intro", type=Path, default=None,
@@ -352,6 +390,9 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.run is not None:
         print(json.dumps(run_phases(args.run, args.functions)))
+        return
+    if args.ab is not None:
+        print(loop_ab(args.ab, args.rounds, args.steps))
         return
     body = report(args.compare, args.rounds)
     print(body)

@@ -416,7 +416,7 @@ class Recorder(NamedTuple):
 
 @njit(cache=True)
 def _band_rows(rows: NDArray[np.float64], x: NDArray[np.float64], out: NDArray[np.float64],
-               first: int, last: int) -> None:
+               first: int | np.int64, last: int) -> None:
     """out[i] = (A x)[i] for rows first <= i < last of A stored by rows (bounds-checked)."""
     n, width = rows.shape
     kd = (width - 1) // 2
@@ -435,7 +435,9 @@ def band_matvec(rows: NDArray[np.float64], x: NDArray[np.float64],
     """out = A x for A stored by rows, ``rows[i, k] = A[i, i + k - kd]``."""
     n, width = rows.shape
     kd = (width - 1) // 2
-    _band_rows(rows, x, out, 0, min(kd, n))
+    # np.int64(0), not 0: a literal 0 would compile _band_rows a second time, for the type
+    # Literal[int](0), and link both copies into every caller (benchmarks/startup.py)
+    _band_rows(rows, x, out, np.int64(0), min(kd, n))
     for i in range(kd, n - kd):
         acc = 0.0
         for k in range(width):
@@ -466,7 +468,7 @@ def mass_product(op: LinearOperator, x: NDArray[np.float64], out: NDArray[np.flo
     if op.stencil_rows[1] > op.stencil_rows[0]:
         _stencil_mass_product(op, x, out)
         return
-    _band_rows(op.mass_rows, x, out, 0, lo)
+    _band_rows(op.mass_rows, x, out, np.int64(0), lo)  # not 0: see band_matvec
     values, offsets = op.sparse_values, op.sparse_offsets
     e0, e1, e2, e3, e4, e5 = (offsets[0, 0], offsets[0, 1], offsets[0, 2], offsets[0, 3],
                               offsets[0, 4], offsets[0, 5])
@@ -493,7 +495,7 @@ def _stencil_mass_product(op: LinearOperator, x: NDArray[np.float64],
     pass, reading only x and out), the exception rows overwritten, the full band elsewhere."""
     n = x.size
     lo, hi = op.stencil_rows[0], op.stencil_rows[1]
-    _band_rows(op.mass_rows, x, out, 0, lo)
+    _band_rows(op.mass_rows, x, out, np.int64(0), lo)  # not 0: see band_matvec
     _stencil_rows(op.stencil_values, x, out, lo, hi)
     _stencil_fixes(op.stencil_fix_rows, op.stencil_fix_values, op.sparse_offsets, x, out)
     _band_rows(op.mass_rows, x, out, hi, n)
