@@ -218,7 +218,7 @@ def import_packages(src: str | None, code: str) -> dict[str, float]:
     return dict(by)
 
 
-def report(compare: str | None, rounds: int) -> str:
+def report(compare: str | None, rounds: int, cold_rounds: int) -> str:
     """All the tables (module docstring), this tree against ``compare`` where given."""
     here = str(ROOT / "src")
     trees = [("after", here)] + ([("before", compare)] if compare else [])
@@ -242,7 +242,7 @@ def report(compare: str | None, rounds: int) -> str:
             for case in CASES:
                 with tempfile.TemporaryDirectory() as tmp:
                     env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
-                    for state in ("cold", "cached") if r == 0 else ("cached",):
+                    for state in ("cold", "cached") if r < cold_rounds else ("cached",):
                         wall, out, _ = _process(src, [__file__, "--run", case, "--functions"],
                                                 env)
                         row = json.loads(out.strip().splitlines()[-1])
@@ -275,9 +275,9 @@ def report(compare: str | None, rounds: int) -> str:
                 + " |")
     for case in CASES:
         name = Path(case).name if case.endswith(".toml") else case
-        text += ["", f"`pantocat run {name}` by phase, CPU [s] (cold: empty Numba cache, "
-                 f"one process; cached: best / median of {rounds}); interpreter and total: "
-                 "wall:\n",
+        text += ["", f"`pantocat run {name}` by phase, CPU [s], best / median of fresh "
+                 f"processes (cold: an empty Numba cache, {cold_rounds}; cached: {rounds}); "
+                 "interpreter and total: wall:\n",
                  "| phase | " + " | ".join(f"{lab} cold | {lab} cached" for lab in labels) + " |",
                  "| --- |" + " --- | --- |" * len(labels)]
         for phase in (*PHASES, "total"):
@@ -291,18 +291,20 @@ def report(compare: str | None, rounds: int) -> str:
                         vals = [r["wall"].get(phase, 0.0) for r in rows]
                     else:
                         vals = [r["cpu"].get(phase, 0.0) for r in rows]
-                    cells.append(cell(vals) if state == "cached" else f"{vals[0]:.2f}")
+                    cells.append(cell(vals))
             text.append(f"| {phase} | " + " | ".join(cells) + " |")
         for lab in labels:
             compiled = sorted({f for r in runs[(lab, case, "cached")] for f in r["compiled"]})
             text.append(f"\n{lab}, cached run: functions compiled although cached: "
                         + (", ".join(f"`{f}`" for f in compiled) if compiled else "none") + ".")
-    text += ["", "Cold run of `en50318-2002`: compilation by function, CPU [s] exclusive of "
+    text += ["", "The fastest cold run of `en50318-2002`: compilation by function, CPU [s], exclusive of "
              "the callees' compilations (Numba compiles a callee first, then links and "
              "re-optimises it into each caller), ≥ 0.2 s or more than one signature:\n",
              "| function | " + " | ".join(f"{lab} signatures | {lab} CPU" for lab in labels)
              + " |", "| --- |" + " --- | --- |" * len(labels)]
-    funcs = {lab: runs[(lab, CASES[1], "cold")][0]["functions"] for lab in labels}
+    # the fastest cold run of each tree (the one least slowed by other jobs)
+    funcs = {lab: min(runs[(lab, CASES[1], "cold")], key=lambda r: r["cpu"]["jit"])["functions"]
+             for lab in labels}
     names = sorted({n for f in funcs.values() for n in f},
                    key=lambda n: -max(f.get(n, {}).get("cpu_s", 0.0) for f in funcs.values()))
     rest = dict.fromkeys(labels, 0.0)
@@ -384,6 +386,8 @@ def main(argv: list[str] | None = None) -> None:
                         help="time loop A/B against the _kernels.py of this src/ (one process)")
     parser.add_argument("--steps", type=int, default=1000, help="with --ab: steps per run")
     parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--cold-rounds", type=int, default=2,
+                        help="with --report: rounds that also time a cold run (about a minute)")
     parser.add_argument("--write", type=Path, default=None)
     parser.add_argument("--intro", type=Path, default=None,
                         help="with --write: a file with the section's text above the tables")
@@ -394,7 +398,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.ab is not None:
         print(loop_ab(args.ab, args.rounds, args.steps))
         return
-    body = report(args.compare, args.rounds)
+    body = report(args.compare, args.rounds, args.cold_rounds)
     print(body)
     if args.write is not None:
         intro = args.intro.read_text(encoding="utf-8").strip() if args.intro else ""
