@@ -46,6 +46,7 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 import os  # noqa: E402
 import re  # noqa: E402
+import shutil  # noqa: E402
 import statistics  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -61,6 +62,9 @@ PHASES = ("interpreter", "import", "case", "checks", "domain", "setup", "jit", "
 # third-party packages whose import cost the report lists on their own
 PACKAGES = ("numpy", "scipy", "pandas", "pyarrow", "xarray", "numba", "llvmlite", "matplotlib",
             "pydantic", "h5netcdf", "h5py", "plotly", "duckdb")
+IMPORTS = {"run": "import pantocat.cli, pantocat.workflows",
+           "simulate": "import pantocat.dynamics.simulate, pantocat.io.case_file"}
+"""What ``pantocat run`` imports before it runs, and what ``pantocat.simulate`` needs."""
 BEGIN = "<!-- startup benchmark: benchmarks/startup.py -->"
 END = "<!-- end of startup benchmark -->"
 
@@ -218,13 +222,14 @@ def import_packages(src: str | None, code: str) -> dict[str, float]:
     return dict(by)
 
 
-def report(compare: str | None, rounds: int, cold_rounds: int) -> str:
+def report(compare: str | None, rounds: int, cold_rounds: int, runs_too: bool = True) -> str:
     """All the tables (module docstring), this tree against ``compare`` where given."""
     here = str(ROOT / "src")
     trees = [("after", here)] + ([("before", compare)] if compare else [])
     samples: dict[tuple[str, str], list[float]] = defaultdict(list)
     runs: dict[tuple[str, str, str], list[dict[str, Any]]] = defaultdict(list)
-    imports: dict[str, dict[str, float]] = {}
+    imports: dict[tuple[str, str], dict[str, float]] = {}
+    caches: dict[tuple[str, str], str] = {}
 
     def add(key: tuple[str, str], value: float) -> None:
         samples[key].append(value)
@@ -235,22 +240,32 @@ def report(compare: str | None, rounds: int, cold_rounds: int) -> str:
             add((label, "python -c 'import pantocat'"),
                 _process(src, ["-c", "import pantocat"])[0])
             add((label, "pantocat --help"), _process(src, ["-m", "pantocat", "--help"])[0])
-            add((label, "import pantocat.workflows (what a run imports)"),
-                _process(src, ["-c", "import pantocat.cli, pantocat.workflows"])[0])
-            if r == 0:
-                imports[label] = import_packages(src, "import pantocat.cli, pantocat.workflows")
-            for case in CASES:
-                with tempfile.TemporaryDirectory() as tmp:
-                    env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
-                    for state in ("cold", "cached") if r < cold_rounds else ("cached",):
-                        wall, out, _ = _process(src, [__file__, "--run", case, "--functions"],
-                                                env)
-                        row = json.loads(out.strip().splitlines()[-1])
-                        row["wall"]["interpreter"] = wall - row["script_wall_s"]
-                        row["process_wall_s"] = wall
-                        runs[(label, case, state)].append(row)
-                        print(f"{label} {Path(case).stem} {state}: {wall:.2f} s wall, "
-                              f"{row['script_cpu_s']:.2f} s CPU", file=sys.stderr, flush=True)
+            for what, code in IMPORTS.items():
+                add((label, f"python -c '{code}'"), _process(src, ["-c", code])[0])
+                by = import_packages(src, code)  # the least of the rounds, package by package
+                old = imports.setdefault((label, what), by)
+                for package in set(by) | set(old):
+                    old[package] = min(old.get(package, 0.0), by.get(package, 0.0))
+            for case in CASES if runs_too else ():
+                # the first cold run fills the cache the cached runs of every round read;
+                # later cold runs start from an empty one of their own
+                warm = caches.setdefault((label, case), tempfile.mkdtemp(prefix="numba-"))
+                for state in ("cold", "cached") if r < cold_rounds else ("cached",):
+                    cache = warm if state == "cached" or r == 0 else tempfile.mkdtemp(
+                        prefix="numba-")
+                    env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+                    wall, out, _ = _process(src, [__file__, "--run", case, "--functions"], env)
+                    if cache != warm:
+                        shutil.rmtree(cache, ignore_errors=True)
+                    row = json.loads(out.strip().splitlines()[-1])
+                    row["wall"]["interpreter"] = wall - row["script_wall_s"]
+                    row["process_wall_s"] = wall
+                    runs[(label, case, state)].append(row)
+                    print(f"{label} {Path(case).stem} {state}: {wall:.2f} s wall, "
+                          f"{row['script_cpu_s']:.2f} s CPU", file=sys.stderr, flush=True)
+
+    for cache in caches.values():
+        shutil.rmtree(cache, ignore_errors=True)
 
     def cell(values: list[float]) -> str:
         return f"{min(values):.2f} / {statistics.median(values):.2f}"
@@ -263,16 +278,21 @@ def report(compare: str | None, rounds: int, cold_rounds: int) -> str:
     for what in dict.fromkeys(k[1] for k in samples):
         text.append(f"| `{what}` | " + " | ".join(cell(samples[(lab, what)]) for lab in labels)
                     + " |")
-    text += ["", "Import self time [s] by package of `import pantocat.cli, pantocat.workflows` "
-             "(`python -X importtime`, one process, wall):\n",
-             "| package | " + " | ".join(labels) + " |", "| --- |" + " --- |" * len(labels)]
+    text += ["", "Import self time [s] by package (`python -X importtime`, wall, the least of "
+             f"{rounds} processes package by package) of what a run imports (`run`: "
+             f"`{IMPORTS['run']}`) and what `simulate()` imports (`simulate`: "
+             f"`{IMPORTS['simulate']}`):\n",
+             "| package | " + " | ".join(f"{lab} {w}" for w in IMPORTS for lab in labels) + " |",
+             "| --- |" + " --- |" * len(labels) * len(IMPORTS)]
     packages = sorted({p for d in imports.values() for p in d},
                       key=lambda p: -max(d.get(p, 0.0) for d in imports.values()))
     for p in packages:
-        text.append(f"| {p} | " + " | ".join(f"{imports[lab].get(p, 0.0):.3f}" for lab in labels)
-                    + " |")
-    text.append("| total | " + " | ".join(f"{sum(imports[lab].values()):.3f}" for lab in labels)
-                + " |")
+        text.append(f"| {p} | " + " | ".join(f"{imports[(lab, w)].get(p, 0.0):.3f}"
+                                             for w in IMPORTS for lab in labels) + " |")
+    text.append("| total | " + " | ".join(f"{sum(imports[(lab, w)].values()):.3f}"
+                                          for w in IMPORTS for lab in labels) + " |")
+    if not runs_too:
+        return "\n".join(text) + "\n"
     for case in CASES:
         name = Path(case).name if case.endswith(".toml") else case
         text += ["", f"`pantocat run {name}` by phase, CPU [s], best / median of fresh "
@@ -357,6 +377,61 @@ def loop_ab(before_src: str, rounds: int, steps: int) -> str:
     return "\n\n".join(tables)
 
 
+INTRO = """\
+`python benchmarks/startup.py --report --compare BEFORE/src --write docs/performance.md`: fresh
+processes of `pantocat run` (`pantocat.workflows.run_case` in a probe that times each phase,
+wall and CPU) for `tests/data/small_case.toml` and `en50318-2002`, cold (an empty
+`NUMBA_CACHE_DIR`: a new user's first run, or CI right after installing) and cached; every
+Numba `Dispatcher.compile` (a compilation or a cache load) is timed and taken out of the phase
+it happened in (`jit`). *before* is the package at the commit this work started from (a `git
+worktree` of it), *after* this tree; each measurement alternates between the two.
+
+Where the first run's time goes. Compilation is nearly all of it (the `jit` row), and within it
+the time loop: `run_steps` itself (its thirteen inlined stages, typed and optimised as one
+function; the largest row by far) and the kernels it calls, each compiled on its own first and
+then linked and optimised again into every caller (Numba's `CodeLibrary.finalize` re-runs the
+module passes over the linked callees), so a kernel three calls deep is optimised four times.
+The loop picks its mass product and its solve at run time from the operator's layout, so every
+variant is compiled although a run uses one: the mass product's stencils, zero-free rows,
+ELLPACK rows and full band (`mass_product`, `_stencil_*`, `band_matvec`, `_band_rows`), and the
+solve's partitioned sweep on the one-array factor, on the two scaled copies and for any
+half-bandwidth, the unrolled single chain and the generic sweep (`cholesky_solve_inplace`,
+`_partitioned_solve`, `_four_chains*`, `_solve_kd5`: the biggest family after `run_steps`).
+What this work removed from the cold compilation, all outside the loop's arithmetic:
+
+- `dropper_columns` assigned each dropper's column to a slice (`values[a:b] = chunk`), which
+  compiles Numba's shape-mismatch error message (`ol_raise_with_shape_context` with `str(int)`,
+  string concatenation and `repr`, about twenty internal functions); it copies element by
+  element now.
+- `_band_rows` was compiled twice, for `int64` and for `Literal[int](0)` (its callers passed a
+  literal `0` as the first row), and both copies were linked into every caller; the callers pass
+  `np.int64(0)`.
+- `run_steps` counted the pantographs with `points.pantograph.max()`, which compiles NumPy's
+  reduction (with `take`) into the loop's module; a plain loop now.
+- Nothing is compiled in a cached run (the tables say which functions were: none), and a test
+  (`tests/unit/test_startup.py`) keeps every kernel of `_kernels.py` on `cache=True`.
+
+Where the cached run's time goes: the imports (`import` row; by package in the import table)
+and writing the result (`figure`: matplotlib's PNG; `writing`: `result.nc` through h5netcdf,
+about 38 variables' bookkeeping). A simulation's imports had grown by `scipy.interpolate` (and
+the `scipy.optimize`, `spatial`, `special` and `fft` it pulls in) because every case load
+imports `pantocat.mechanism.statics`, whose cam spline only a pantograph linkage uses: it is
+imported where the spline is built now (`python -c "import pantocat"` and `pantocat --help`
+import no third-party package, and the test checks that, and that the simulation's imports do
+not pull in `scipy.interpolate`, `scipy.signal`, `scipy.stats` or matplotlib). A `pantocat
+run` still imports `scipy.signal` (with `scipy.stats`, `ndimage` and `interpolate`) for the
+statistics' Butterworth filter, matplotlib for `contact_force.png`, and xarray with pandas and
+pyarrow for the result: those are used by the run.
+
+Measured and not adopted: compiling the internal kernels without their CPython and cfunc
+wrappers (`no_cpython_wrapper`, `no_cfunc_wrapper`) changed the cold compilation by less than
+the run-to-run scatter. What would cut the rest: choosing the solve's and the mass product's
+variant outside the loop (a loop compiled per layout: an EN 50318 run would compile one solve
+instead of five; the solve belongs to the `simd` work on the banded solve), and a
+filter that does not need `scipy.signal` (the biggest single import of a cached run).
+"""
+
+
 def write_section(path: Path, body: str, intro: str) -> None:
     """Replace (or append) this benchmark's section of ``path``, leaving the rest as it is."""
     sys.path.insert(0, str(Path(__file__).parent))
@@ -386,9 +461,13 @@ def main(argv: list[str] | None = None) -> None:
                         help="time loop A/B against the _kernels.py of this src/ (one process)")
     parser.add_argument("--steps", type=int, default=1000, help="with --ab: steps per run")
     parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--imports-only", action="store_true",
+                        help="with --report: only the process and import tables")
     parser.add_argument("--cold-rounds", type=int, default=2,
                         help="with --report: rounds that also time a cold run (about a minute)")
     parser.add_argument("--write", type=Path, default=None)
+    parser.add_argument("--tables", type=Path, default=None,
+                        help="with --write: the tables an earlier --report printed (saved)")
     parser.add_argument("--intro", type=Path, default=None,
                         help="with --write: a file with the section's text above the tables")
     args = parser.parse_args(argv)
@@ -398,11 +477,14 @@ def main(argv: list[str] | None = None) -> None:
     if args.ab is not None:
         print(loop_ab(args.ab, args.rounds, args.steps))
         return
-    body = report(args.compare, args.rounds, args.cold_rounds)
-    print(body)
+    if args.tables is not None:  # tables printed by an earlier --report
+        body = args.tables.read_text(encoding="utf-8")
+    else:
+        body = report(args.compare, args.rounds, args.cold_rounds, not args.imports_only)
+        print(body)
     if args.write is not None:
-        intro = args.intro.read_text(encoding="utf-8").strip() if args.intro else ""
-        write_section(args.write, body, intro)
+        intro = args.intro.read_text(encoding="utf-8").strip() if args.intro else INTRO
+        write_section(args.write, body, intro.strip())
 
 
 if __name__ == "__main__":
