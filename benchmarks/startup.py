@@ -378,57 +378,73 @@ def loop_ab(before_src: str, rounds: int, steps: int) -> str:
 
 
 INTRO = """\
-`python benchmarks/startup.py --report --compare BEFORE/src --write docs/performance.md`: fresh
-processes of `pantocat run` (`pantocat.workflows.run_case` in a probe that times each phase,
-wall and CPU) for `tests/data/small_case.toml` and `en50318-2002`, cold (an empty
-`NUMBA_CACHE_DIR`: a new user's first run, or CI right after installing) and cached; every
-Numba `Dispatcher.compile` (a compilation or a cache load) is timed and taken out of the phase
-it happened in (`jit`). *before* is the package at the commit this work started from (a `git
-worktree` of it), *after* this tree; each measurement alternates between the two.
+`python benchmarks/startup.py --report --compare BEFORE/src` (the run tables, `--rounds 4
+--cold-rounds 2`; the import tables, `--imports-only --rounds 6`) and `--ab BEFORE/src`, written
+here with `--write docs/performance.md --tables FILE`: fresh processes of `pantocat run`
+(`pantocat.workflows.run_case` in a probe that times each phase, wall and CPU) for
+`tests/data/small_case.toml` and `en50318-2002`, cold (an empty `NUMBA_CACHE_DIR`: a new
+user's first run, or CI right after installing) and cached. Every Numba `Dispatcher.compile`
+(a compilation or a cache load) is timed and taken out of the phase it happened in (`jit`).
+*before* is the package at the commit this work started from (a `git worktree` of it),
+*after* this tree; each measurement alternates between the two. The cold runs here take about
+50 s of CPU where the Issue 3 table's (f) row read 34.8 s of wall: other jobs shared the two
+cores (CPU time grows too when a core's sibling is busy), so only the columns side by side
+compare.
 
-Where the first run's time goes. Compilation is nearly all of it (the `jit` row), and within it
-the time loop: `run_steps` itself (its thirteen inlined stages, typed and optimised as one
-function; the largest row by far) and the kernels it calls, each compiled on its own first and
-then linked and optimised again into every caller (Numba's `CodeLibrary.finalize` re-runs the
-module passes over the linked callees), so a kernel three calls deep is optimised four times.
-The loop picks its mass product and its solve at run time from the operator's layout, so every
-variant is compiled although a run uses one: the mass product's stencils, zero-free rows,
-ELLPACK rows and full band (`mass_product`, `_stencil_*`, `band_matvec`, `_band_rows`), and the
-solve's partitioned sweep on the one-array factor, on the two scaled copies and for any
-half-bandwidth, the unrolled single chain and the generic sweep (`cholesky_solve_inplace`,
-`_partitioned_solve`, `_four_chains*`, `_solve_kd5`: the biggest family after `run_steps`).
-What this work removed from the cold compilation, all outside the loop's arithmetic:
+Why the first run compiles so long. Compilation is nearly all of it (the `jit` row), and
+within it the time loop: `run_steps` itself (its inlined stages typed and optimised as one
+function: 44 % of the after column's total in the by-function table) and the kernels
+it calls, each compiled on its own first and then linked and optimised again into every
+caller (Numba's `CodeLibrary.finalize` re-runs the module passes over the linked callees), so
+a kernel three calls deep is optimised four times. The loop picks its solve and its mass
+product at run time from the operator's layout, so every variant is compiled although a run
+uses one: the solve's partitioned sweep on the one-array factor, on the two scaled copies and
+for any half-bandwidth, the unrolled single chain and the generic sweep
+(`cholesky_solve_inplace`, `_partitioned_solve`, `_four_chains*`, `_solve_kd5`: 12.6 s, 25 %),
+and the mass product's stencils, zero-free rows, ELLPACK rows and full band (`mass_product`,
+`_stencil_*`, `band_matvec`, `_band_rows`: 4.8 s, 10 %). Since the 15.2 s of the earlier
+measurement the loop gained most of these: multi-point contact, the twin and stitch-wire
+layouts (ELLPACK rows, the any-half-bandwidth sweep), the stages, the window's end dashpots,
+the one-array factor and the stencil mass product (`git log` of `_kernels.py`).
+
+What this work took out of the cold compilation (84 compiled signatures before, 49 after;
+none of it is the loop's arithmetic, and the loop's contact forces stay bit-identical, the
+last tables):
 
 - `dropper_columns` assigned each dropper's column to a slice (`values[a:b] = chunk`), which
-  compiles Numba's shape-mismatch error message (`ol_raise_with_shape_context` with `str(int)`,
-  string concatenation and `repr`, about twenty internal functions); it copies element by
-  element now.
+  compiles Numba's shape-mismatch error message (`ol_raise_with_shape_context` with `str` and
+  `repr` of integers, string concatenation: the `numba.cpython.unicode` and `builtins` rows of
+  the before column); it copies element by element now.
 - `_band_rows` was compiled twice, for `int64` and for `Literal[int](0)` (its callers passed a
-  literal `0` as the first row), and both copies were linked into every caller; the callers pass
-  `np.int64(0)`.
+  literal `0` as the first row), and both copies were linked into every caller; the callers
+  pass `np.int64(0)`.
 - `run_steps` counted the pantographs with `points.pantograph.max()`, which compiles NumPy's
   reduction (with `take`) into the loop's module; a plain loop now.
-- Nothing is compiled in a cached run (the tables say which functions were: none), and a test
-  (`tests/unit/test_startup.py`) keeps every kernel of `_kernels.py` on `cache=True`.
 
-Where the cached run's time goes: the imports (`import` row; by package in the import table)
-and writing the result (`figure`: matplotlib's PNG; `writing`: `result.nc` through h5netcdf,
-about 38 variables' bookkeeping). A simulation's imports had grown by `scipy.interpolate` (and
-the `scipy.optimize`, `spatial`, `special` and `fft` it pulls in) because every case load
-imports `pantocat.mechanism.statics`, whose cam spline only a pantograph linkage uses: it is
-imported where the spline is built now (`python -c "import pantocat"` and `pantocat --help`
-import no third-party package, and the test checks that, and that the simulation's imports do
-not pull in `scipy.interpolate`, `scipy.signal`, `scipy.stats` or matplotlib). A `pantocat
-run` still imports `scipy.signal` (with `scipy.stats`, `ndimage` and `interpolate`) for the
-statistics' Butterworth filter, matplotlib for `contact_force.png`, and xarray with pandas and
-pyarrow for the result: those are used by the run.
+Those compilations summed to about 3.5 s of CPU in the before column, less than the scatter of
+a cold run on this shared machine: the totals of the two columns do not resolve it. Nothing is
+compiled in a cached run (the tables list which functions were: none), and
+`tests/unit/test_startup.py` keeps every kernel of `_kernels.py` on `cache=True`.
+
+Where a cached run's time goes: the imports (`import` row; by package in the import table),
+the figure (`figure`: matplotlib's PNG) and the result file (`writing`: `result.nc` through
+h5netcdf, most of it h5netcdf's per-variable bookkeeping). What `simulate()` imports had grown by
+`scipy.interpolate` (with the `scipy.optimize`, `spatial`, `special` and `fft` it pulls in):
+every case load imports `pantocat.mechanism.statics`, whose cam spline only a pantograph
+linkage uses. It is imported where the spline is built now (the `simulate` columns and the
+process table); `python -c "import pantocat"` and `pantocat --help` import no third-party
+package, and the test checks both. A `pantocat run` still imports `scipy.signal` (with
+`scipy.stats`, `ndimage` and `interpolate`) for the statistics' Butterworth filter, matplotlib
+for `contact_force.png` and xarray with pandas and pyarrow for the result: the run uses them.
 
 Measured and not adopted: compiling the internal kernels without their CPython and cfunc
 wrappers (`no_cpython_wrapper`, `no_cfunc_wrapper`) changed the cold compilation by less than
-the run-to-run scatter. What would cut the rest: choosing the solve's and the mass product's
-variant outside the loop (a loop compiled per layout: an EN 50318 run would compile one solve
-instead of five; the solve belongs to the `simd` work on the banded solve), and a
-filter that does not need `scipy.signal` (the biggest single import of a cached run).
+the run-to-run scatter (measured on a scratch copy of the kernels, not kept as a script, so
+no number is quoted). What would cut the rest:
+choosing the solve's and the mass product's variant outside the loop, a loop compiled per
+layout (an EN 50318 run would compile one of the five sweeps, out of a quarter of the cold
+compilation; the solve belongs to the work on the banded solve), and a low-pass filter that
+does not need `scipy.signal`, the biggest single import of a run.
 """
 
 
