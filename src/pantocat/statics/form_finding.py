@@ -151,22 +151,39 @@ def contact_wire_targets(catenary: Catenary, mesh: LineMesh) -> NDArray[np.float
     return targets
 
 
+class _PrescribedSystem:
+    """K z = f + r with z given at the ``prescribed`` DOFs, for many loads f: the free block
+    of K is factorized once (SuperLU, as ``scipy.sparse.linalg.spsolve`` does for one load),
+    because the dropper-weight iteration of :func:`form_find` changes only the load."""
+
+    def __init__(self, stiffness: scipy.sparse.csr_matrix, prescribed: NDArray[np.int64]
+                 ) -> None:
+        n = stiffness.shape[0]
+        is_free = np.ones(n, dtype=bool)
+        is_free[prescribed] = False
+        self.free = np.flatnonzero(is_free)
+        self.prescribed = prescribed
+        k = stiffness.tocsc()
+        rows_free = k[self.free]
+        self.k_free_prescribed = rows_free[:, prescribed]
+        self.k_prescribed = k[prescribed]
+        self.lu = scipy.sparse.linalg.splu(rows_free[:, self.free].tocsc())
+
+    def solve(self, load: NDArray[np.float64], values: NDArray[np.float64]
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """z and the reactions r at the prescribed DOFs for the load f and the given values."""
+        z = np.zeros(load.size)
+        z[self.prescribed] = values
+        z[self.free] = self.lu.solve(load[self.free] - self.k_free_prescribed @ values)
+        return z, self.k_prescribed @ z - load[self.prescribed]
+
+
 def _solve_prescribed(
     stiffness: scipy.sparse.csr_matrix, load: NDArray[np.float64], prescribed: NDArray[np.int64],
     values: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Solve K z = f + r with z given at ``prescribed`` DOFs; return z and the reactions r there."""
-    n = load.size
-    is_free = np.ones(n, dtype=bool)
-    is_free[prescribed] = False
-    free = np.flatnonzero(is_free)
-    z = np.zeros(n)
-    z[prescribed] = values
-    k = stiffness.tocsc()
-    rhs = load[free] - k[free][:, prescribed] @ values
-    z[free] = scipy.sparse.linalg.spsolve(k[free][:, free].tocsc(), rhs)
-    reactions = k[prescribed] @ z - load[prescribed]
-    return z, reactions
+    return _PrescribedSystem(stiffness, prescribed).solve(load, values)
 
 
 def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
@@ -212,11 +229,13 @@ def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
     is_dropper = np.isin(prescribed_cw, 2 * dropper_nodes)
 
     length = np.full(dropper_nodes.size, catenary.system_height)
+    lower_system = _PrescribedSystem(k_cw, prescribed_cw)
+    upper_system = _PrescribedSystem(upper.stiffness, upper.support)
     for _ in range(_DROPPER_WEIGHT_ITERATIONS):
         half_weight = 0.5 * droppers.mass_per_length * length * GRAVITY
         load_cw = gravity_cw.copy()
         load_cw[2 * dropper_nodes] -= half_weight
-        z_cw, reactions_cw = _solve_prescribed(k_cw, load_cw, prescribed_cw, values_cw)
+        z_cw, reactions_cw = lower_system.solve(load_cw, values_cw)
         dropper_force = reactions_cw[is_dropper]
         support_force_cw = reactions_cw[~is_dropper]
 
@@ -224,8 +243,7 @@ def form_find(catenary: Catenary, mesh: LineMesh) -> StaticConfiguration:
         # every contact wire hangs on its own droppers, each with its clamp on the wire above
         np.subtract.at(load_up, upper.dropper, catenary.contact_wire_count * (
             half_weight + dropper_force + droppers.clamp_mass_messenger_wire * GRAVITY))
-        z_up, support_force_mw = _solve_prescribed(upper.stiffness, load_up, upper.support,
-                                                   support_mw)
+        z_up, support_force_mw = upper_system.solve(load_up, support_mw)
         z_mw = z_up[upper.messenger]
 
         gap = z_up[upper.dropper] - z_cw[2 * dropper_nodes]
