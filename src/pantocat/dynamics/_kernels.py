@@ -163,8 +163,13 @@ def _mass_stencils(values: NDArray[np.float64], run: NDArray[np.int64]
         return none
     stencils = np.zeros((4, 6))
     for c in range(4):
-        rows, counts = np.unique(values[lo + c:hi:4], axis=0, return_counts=True)
-        stencils[c] = rows[np.argmax(counts)]
+        # each row as one opaque 48-byte item: np.unique(axis=0) sorts field by field, 6x
+        # slower; equality by bytes is equality of the values (the exceptions below are found
+        # by value)
+        group = np.ascontiguousarray(values[lo + c:hi:4])
+        _, first, counts = np.unique(group.view(np.dtype((np.void, group.strides[0]))).ravel(),
+                                     return_index=True, return_counts=True)
+        stencils[c] = group[first[np.argmax(counts)]]
     index = np.arange(lo, hi)
     differs = (values[lo:hi] != stencils[(index - lo) % 4]).any(axis=1)
     fix = index[differs]
