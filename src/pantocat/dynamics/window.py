@@ -75,21 +75,24 @@ from pantocat.dynamics.domain import (
 )
 from pantocat.errors import CaseError, SimulationError
 from pantocat.fem.assembly import (
-    ABSENT_HEIGHT,
     CatenarySystem,
-    DropperTable,
     assemble_catenary,
     wire_triplets,
 )
 from pantocat.fem.banded import band_from_triplets, cholesky, pad_band
-from pantocat.fem.mesh import CW2_W, CW_THETA, CW_W, MW_W, build_mesh
+from pantocat.fem.mesh import CW2_W, CW_W, MW_W, build_mesh
 from pantocat.model.case import Case, dump_case, replace
 from pantocat.model.catenary import Catenary, MeasuredGeometry, Wire
 from pantocat.statics.equilibrium import StaticSolver, contact_wire_element
 from pantocat.statics.form_finding import StaticConfiguration, form_find
 from pantocat.system.build import build_system
 from pantocat.system.integrators import IntegratorCoefficients
-from pantocat.system.overlap import SECTION_COMPONENTS, merged_configuration, section_catenaries
+from pantocat.system.overlap import (
+    SECTION_COMPONENTS,
+    SectionPart,
+    merge_sections,
+    section_catenaries,
+)
 from pantocat.system.shared import SharedSystem, shared_key
 
 DEFAULT_SPANS_AHEAD = MARGIN_SPANS + 2
@@ -474,9 +477,7 @@ def overlap_window_system(case: Case, first: int, last: int, free_ends: tuple[bo
     plain = cat.model_copy(update={"overlap": None, "spans": spans[first:last],
                                    "measured_geometry": None})
     mesh = build_mesh(plain, case.run.element_length)
-    n = mesh.n_nodes
-    comps = 2 * SECTION_COMPONENTS
-    parts: list[tuple[Any, StaticConfiguration, CatenarySystem, int] | None] = []
+    parts: list[SectionPart | None] = []
     for section, (lo, hi) in zip(sections, ranges, strict=True):
         a, b = max(first, lo), min(last, hi)
         if a >= b:
@@ -491,79 +492,10 @@ def overlap_window_system(case: Case, first: int, last: int, free_ends: tuple[bo
         configuration = form_find(part, part_mesh)
         system = assemble_catenary(part, part_mesh, configuration, None,
                                    (a > lo and free_ends[0], b < hi and free_ends[1]))
-        parts.append((part_mesh, configuration, system, node0))
-    local = np.full((n, comps), -1, dtype=np.int64)
-    for s, item in enumerate(parts):
-        if item is not None:
-            local[item[3]:item[3] + item[0].n_nodes,
-                  s * SECTION_COMPONENTS:(s + 1) * SECTION_COMPONENTS] = item[2].dof_of
-    dof_of = np.full((n, comps), -1, dtype=np.int64)
-    present = local >= 0
-    dof_of[present] = np.arange(int(present.sum()))
-    maps: list[NDArray[np.int64]] = []
-    for s, item in enumerate(parts):
-        if item is None:
-            maps.append(np.zeros(0, dtype=np.int64))
-            continue
-        part_mesh, _, system, node0 = item
-        cols = slice(s * SECTION_COMPONENTS, (s + 1) * SECTION_COMPONENTS)
-        mapping = np.full(system.n_dofs, -1, dtype=np.int64)
-        block = local[node0:node0 + part_mesh.n_nodes, cols]
-        mapping[block[block >= 0]] = dof_of[node0:node0 + part_mesh.n_nodes, cols][block >= 0]
-        maps.append(mapping)
-    size = int(present.sum())
-    live = [(item, m) for item, m in zip(parts, maps, strict=True) if item is not None]
-    bands = []
-    for name in ("mass", "stiffness"):
-        rows, cols_, values = [], [], []
-        for item, mapping in live:
-            lower = getattr(item[2], name)
-            k, col = np.nonzero(lower)
-            rows.append(mapping[col + k])
-            cols_.append(mapping[col])
-            values.append(lower[k, col])
-        bands.append(band_from_triplets(np.concatenate(rows), np.concatenate(cols_),
-                                        np.concatenate(values), size))
-    kd = max(band.shape[0] for band in bands) - 1
-    mass, stiffness = (pad_band(band, kd) for band in bands)
-
-    def mapped(dofs: NDArray[np.int64], mapping: NDArray[np.int64]) -> NDArray[np.int64]:
-        return np.where(dofs >= 0, mapping[np.maximum(dofs, 0)], -1)
-
-    tables = [(s, item[2].droppers, item[3], maps[s]) for s, item in enumerate(parts)
-              if item is not None]
-    droppers = DropperTable(
-        node=np.concatenate([t.node + node0 for _, t, node0, _ in tables]),
-        wire=np.concatenate([np.full(t.node.size, s, dtype=np.int64) for s, t, _, _ in tables]),
-        messenger_dof=np.concatenate([mapped(t.messenger_dof, m) for _, t, _, m in tables]),
-        contact_dof=np.concatenate([mapped(t.contact_dof, m) for _, t, _, m in tables]),
-        stiffness=np.concatenate([t.stiffness for _, t, _, _ in tables]),
-        preload=np.concatenate([t.preload for _, t, _, _ in tables]),
-        unstretched_length=np.concatenate([t.unstretched_length for _, t, _, _ in tables]),
-        compression_ratio=tables[0][1].compression_ratio,
-    )
-    contact_wire_dof = np.stack([dof_of[:, [s * SECTION_COMPONENTS + CW_W,
-                                            s * SECTION_COMPONENTS + CW_THETA]]
-                                 for s in range(2)])
-    static = np.zeros((2, n, 2))
-    static[:, :, 0] = ABSENT_HEIGHT
-    for s, item in enumerate(parts):
-        if item is not None:
-            static[s, item[3]:item[3] + item[0].n_nodes] = item[1].contact_wire
-    # the running wire at each support, as in the full model (the first section's up to the
-    # overlap's middle), the other where the window does not hold it
-    support_index = first + np.arange(mesh.support_nodes.size)
-    running = np.where(support_index <= overlap.first_support + overlap.spans // 2, 0, 1)
-    support_contact_dof = contact_wire_dof[running, mesh.support_nodes, 0]
-    other = contact_wire_dof[1 - running, mesh.support_nodes, 0]
-    support_contact_dof = np.where(support_contact_dof >= 0, support_contact_dof, other)
-    system = CatenarySystem(
-        mesh=mesh, dof_of=dof_of, mass=mass, stiffness=stiffness,
-        damping_alpha=cat.damping.alpha, damping_beta=cat.damping.beta,
-        droppers=droppers, contact_wire_static=static, support_contact_dof=support_contact_dof,
-        reference_height=cat.contact_wire_height, contact_wire_dof=contact_wire_dof,
-        shared_contact=False)
-    return system, merged_configuration(static, [item[1] for item in parts if item is not None])
+        parts.append(SectionPart(part_mesh, configuration, system, node0))
+    # the running wire at each support as in the full model, the other where the window does
+    # not hold it
+    return merge_sections(cat, mesh, parts, first, fill_absent_support=True)
 
 
 class _Builder:

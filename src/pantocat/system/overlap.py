@@ -11,12 +11,14 @@ contact wire is contact wire 1 of the merged system.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import NDArray
 
 from pantocat.fem.assembly import ABSENT_HEIGHT, CatenarySystem, DropperTable, assemble_catenary
 from pantocat.fem.banded import band_from_triplets, pad_band
-from pantocat.fem.mesh import CW_THETA, CW_W, build_mesh
+from pantocat.fem.mesh import CW_THETA, CW_W, LineMesh, build_mesh
 from pantocat.model.catenary import Catenary, MeasuredGeometry, Span
 from pantocat.statics.form_finding import (
     StaticConfiguration,
@@ -83,6 +85,16 @@ def _band_triplets(lower: NDArray[np.float64]
     return j + k, j, lower[k, j]
 
 
+class SectionPart(NamedTuple):
+    """One tension section's part of a merged overlap system: its own mesh, static
+    configuration and system, and the merged mesh's node where its first node lies."""
+
+    mesh: LineMesh
+    configuration: StaticConfiguration
+    system: CatenarySystem
+    node0: int
+
+
 def build_overlap_system(catenary: Catenary, element_length: float
                          ) -> tuple[CatenarySystem, StaticConfiguration]:
     """Mesh, form-find and assemble both sections and merge them (see the module docstring).
@@ -93,7 +105,7 @@ def build_overlap_system(catenary: Catenary, element_length: float
     (first, second), (_, second_support) = section_catenaries(catenary)
     mesh = build_mesh(catenary.model_copy(update={"overlap": None}), element_length)
     offsets = (0, int(mesh.support_nodes[second_support]))
-    parts = []
+    parts: list[SectionPart | None] = []
     for section, node0 in zip((first, second), offsets, strict=True):
         section_mesh = build_mesh(section, element_length)
         global_x = mesh.node_x[node0:node0 + section_mesh.n_nodes]
@@ -101,31 +113,65 @@ def build_overlap_system(catenary: Catenary, element_length: float
                 section_mesh.node_x + mesh.node_x[node0], global_x, rtol=0, atol=1e-9):
             raise AssertionError("the sections' meshes do not match the line's")
         configuration = form_find(section, section_mesh)
-        parts.append((section_mesh, configuration,
-                      assemble_catenary(section, section_mesh, configuration), node0))
+        parts.append(SectionPart(section_mesh, configuration,
+                                 assemble_catenary(section, section_mesh, configuration), node0))
+    return merge_sections(catenary, mesh, parts, 0)
 
+
+def merge_sections(catenary: Catenary, mesh: LineMesh, parts: list[SectionPart | None],
+                   first_support: int, *, fill_absent_support: bool = False
+                   ) -> tuple[CatenarySystem, StaticConfiguration]:
+    """Merge the tension sections' systems into one on ``mesh`` (see the module docstring).
+
+    Section ``s`` takes the columns ``4 s .. 4 s + 3`` of ``dof_of``, the contact wire ``s``
+    and the droppers' ``wire = s``; a section that is None (a moving window that does not
+    reach it, :func:`pantocat.dynamics.window.overlap_window_system`) has no DOF there and its
+    wire's height is :data:`~pantocat.fem.assembly.ABSENT_HEIGHT`.
+
+    Parameters
+    ----------
+    catenary
+        The line (its overlap, damping and contact-wire height).
+    mesh
+        The merged mesh (the line's, or a window's).
+    parts
+        The two sections' parts, the first section's first.
+    first_support
+        The line's index of the mesh's first support (0 for the whole line).
+    fill_absent_support
+        Where the running wire has no DOF at a support, record the other's uplift there (a
+        window that holds only the other section).
+
+    Returns
+    -------
+    tuple of CatenarySystem and StaticConfiguration
+        The merged system (two contact wires) and its static configuration
+        (:func:`merged_configuration`).
+    """
     n = mesh.n_nodes
     comps = 2 * SECTION_COMPONENTS
+    live = [(s, part) for s, part in enumerate(parts) if part is not None]
     local = np.full((n, comps), -1, dtype=np.int64)  # each section's own free DOF
-    for s, (section_mesh, _, system, node0) in enumerate(parts):
+    for s, part in live:
         cols = slice(s * SECTION_COMPONENTS, (s + 1) * SECTION_COMPONENTS)
-        local[node0:node0 + section_mesh.n_nodes, cols] = system.dof_of
+        local[part.node0:part.node0 + part.mesh.n_nodes, cols] = part.system.dof_of
     dof_of = np.full((n, comps), -1, dtype=np.int64)
     present = local >= 0
     dof_of[present] = np.arange(int(present.sum()))
     to_global = []
-    for s, (section_mesh, _, system, node0) in enumerate(parts):
+    for s, part in live:
         cols = slice(s * SECTION_COMPONENTS, (s + 1) * SECTION_COMPONENTS)
-        mapping = np.full(system.n_dofs, -1, dtype=np.int64)
-        block = local[node0:node0 + section_mesh.n_nodes, cols]
-        mapping[block[block >= 0]] = dof_of[node0:node0 + section_mesh.n_nodes, cols][block >= 0]
+        nodes = slice(part.node0, part.node0 + part.mesh.n_nodes)
+        mapping = np.full(part.system.n_dofs, -1, dtype=np.int64)
+        block = local[nodes, cols]
+        mapping[block[block >= 0]] = dof_of[nodes, cols][block >= 0]
         to_global.append(mapping)
     size = int(present.sum())
     bands = []
     for name in ("mass", "stiffness"):
         rows, cols_, values = [], [], []
-        for (_, _, system, _), mapping in zip(parts, to_global, strict=True):
-            r, c, v = _band_triplets(getattr(system, name))
+        for (_, part), mapping in zip(live, to_global, strict=True):
+            r, c, v = _band_triplets(getattr(part.system, name))
             rows.append(mapping[r])
             cols_.append(mapping[c])
             values.append(v)
@@ -138,42 +184,42 @@ def build_overlap_system(catenary: Catenary, element_length: float
     def mapped(dofs: NDArray[np.int64], mapping: NDArray[np.int64]) -> NDArray[np.int64]:
         return np.where(dofs >= 0, mapping[np.maximum(dofs, 0)], -1)
 
-    tables = [system.droppers for _, _, system, _ in parts]
+    tables = [(s, part.system.droppers, part.node0, m)
+              for (s, part), m in zip(live, to_global, strict=True)]
     droppers = DropperTable(
-        node=np.concatenate([t.node + node0 for t, (_, _, _, node0) in zip(tables, parts,
-                                                                           strict=True)]),
-        wire=np.concatenate([np.full(t.node.size, s, dtype=np.int64)
-                             for s, t in enumerate(tables)]),
-        messenger_dof=np.concatenate([mapped(t.messenger_dof, m)
-                                      for t, m in zip(tables, to_global, strict=True)]),
-        contact_dof=np.concatenate([mapped(t.contact_dof, m)
-                                    for t, m in zip(tables, to_global, strict=True)]),
-        stiffness=np.concatenate([t.stiffness for t in tables]),
-        preload=np.concatenate([t.preload for t in tables]),
-        unstretched_length=np.concatenate([t.unstretched_length for t in tables]),
-        compression_ratio=tables[0].compression_ratio,
+        node=np.concatenate([t.node + node0 for _, t, node0, _ in tables]),
+        wire=np.concatenate([np.full(t.node.size, s, dtype=np.int64) for s, t, _, _ in tables]),
+        messenger_dof=np.concatenate([mapped(t.messenger_dof, m) for _, t, _, m in tables]),
+        contact_dof=np.concatenate([mapped(t.contact_dof, m) for _, t, _, m in tables]),
+        stiffness=np.concatenate([t.stiffness for _, t, _, _ in tables]),
+        preload=np.concatenate([t.preload for _, t, _, _ in tables]),
+        unstretched_length=np.concatenate([t.unstretched_length for _, t, _, _ in tables]),
+        compression_ratio=tables[0][1].compression_ratio,
     )
     contact_wire_dof = np.stack([dof_of[:, [s * SECTION_COMPONENTS + CW_W,
                                             s * SECTION_COMPONENTS + CW_THETA]]
                                  for s in range(2)])
     static = np.zeros((2, n, 2))
     static[:, :, 0] = ABSENT_HEIGHT
-    for s, (section_mesh, configuration, _, node0) in enumerate(parts):
-        static[s, node0:node0 + section_mesh.n_nodes] = configuration.contact_wire
+    for s, part in live:
+        static[s, part.node0:part.node0 + part.mesh.n_nodes] = part.configuration.contact_wire
     # the uplift at each support is the running wire's: the first section's up to the overlap's
     # middle, the second's after it
     overlap = catenary.overlap
     assert overlap is not None
-    running = np.where(np.arange(mesh.support_nodes.size)
-                       <= overlap.first_support + overlap.spans // 2, 0, 1)
+    support_index = first_support + np.arange(mesh.support_nodes.size)
+    running = np.where(support_index <= overlap.first_support + overlap.spans // 2, 0, 1)
     support_contact_dof = contact_wire_dof[running, mesh.support_nodes, 0]
+    if fill_absent_support:
+        other = contact_wire_dof[1 - running, mesh.support_nodes, 0]
+        support_contact_dof = np.where(support_contact_dof >= 0, support_contact_dof, other)
     system = CatenarySystem(
         mesh=mesh, dof_of=dof_of, mass=mass, stiffness=stiffness,
         damping_alpha=catenary.damping.alpha, damping_beta=catenary.damping.beta,
         droppers=droppers, contact_wire_static=static, support_contact_dof=support_contact_dof,
         reference_height=catenary.contact_wire_height, contact_wire_dof=contact_wire_dof,
         shared_contact=False)
-    return system, merged_configuration(static, [c for _, c, _, _ in parts])
+    return system, merged_configuration(static, [part.configuration for _, part in live])
 
 
 def merged_configuration(static: NDArray[np.float64],
