@@ -1608,7 +1608,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
     for point in points:
         name = f"{point['name']}: " if "name" in point else ""
         print(f"  {name}{point['steps']} steps, {point['dofs']} DOFs, {point['droppers']} "
-              f"droppers, {point['line_length_m'] / 1000:.3g} km of line; estimated "
+              f"droppers ({point['domain']} model of {point['line_length_m'] / 1000:.3g} km "
+              "of line); estimated "
               f"{point['memory_bytes'] / 1e9:.3g} GB and {point['time_s']:.3g} s per run")
     if kind == "campaign":
         print(f"  {data_out['runs']} runs on {data_out['concurrent']} worker(s): estimated "

@@ -242,7 +242,9 @@ REGRESSIONS: list[tuple[str, dict[str, Any]]] = [
     ("catenary.spans.0.dropper_positions.0", {"value": NAN}),
     ("pantograph.masses", {"value": [NAN, 15.0]}),
     ("pantograph.stiffnesses", {"value": [4200.0, INF]}),
-    ("catenary.spans.0.repeat", {"value": 1000}),
+    # 1000 (a 60 km line) ended in a MemoryError once; since issue 18 it runs (the default
+    # domain keeps a few spans, no dense dropper columns): one more is outside the range
+    ("catenary.spans.0.repeat", {"value": 1001}),
     ("run.speed_kmh", {"value": True}), ("run.time_step", {"value": 1e-6}),
     ("pantograph.stiffnesses", {"value": [1e308, 50.0]}),
     ("run.speed_kmh", {"value": 5e-324}),  # found by this suite: a ZeroDivisionError once

@@ -14,17 +14,22 @@ import shared_case
 import tomli_w
 from cli_inprocess import assert_refused, run_cli
 
-from pantocat.dynamics.cost import PROCESS_BYTES, Limits, check_cost, estimate_cost
+from pantocat.dynamics.cost import PROCESS_BYTES, Limits, check_cost, estimate_cost, modelled_case
 from pantocat.dynamics.simulate import simulate
 from pantocat.errors import CaseErrors
 from pantocat.io.case_file import load_case
+from pantocat.model.case import replace
 from pantocat.system.build import build_system
 
 
-@pytest.mark.parametrize("name", ["small", "twin-wire-55m"])
-def test_the_dof_estimate_matches_the_built_model(name: str) -> None:
+@pytest.mark.parametrize("domain", [None, "full"])
+@pytest.mark.parametrize("name", ["small", "twin-wire-55m", "en50318-2002"])
+def test_the_dof_estimate_matches_the_built_model(name: str, domain: str | None) -> None:
     case = shared_case.case() if name == "small" else load_case(name)
-    system, _ = build_system(case)
+    case = replace(case, {"run.domain": domain})
+    modelled, counted, _ = modelled_case(case)
+    assert counted == ("full" if domain == "full" or name == "small" else "trimmed")
+    system, _ = build_system(modelled)
     # counted from the spans without a mesh: the line's end node and the fixed DOFs make a
     # few DOFs of difference, 0.5 % at most
     assert estimate_cost(case).dofs == pytest.approx(system.n_dofs, rel=5e-3)
@@ -64,29 +69,47 @@ def _write(tmp_path: Path, **changes: object) -> Path:
     return path
 
 
-def test_a_60_km_line_is_refused_before_a_memory_error(tmp_path: Path) -> None:
-    # repeat = 1000: 9000 droppers x 480000 DOFs of dense dropper columns, 70 GB; it ended in a
-    # MemoryError of 64 GiB before
+def test_a_60_km_line_is_counted_as_the_model_that_runs(tmp_path: Path) -> None:
+    # repeat = 1000: 480000 DOFs and 9000 droppers. A 60 m run on it keeps a few spans (the
+    # default domain), so check counts those (it ended in a MemoryError of 64 GiB before
+    # issue 21, and was refused for its dense dropper columns until issue 18)
     path = _write(tmp_path, **{"catenary.spans.0.repeat": 1000})
-    outcome = run_cli("run", path, "-o", tmp_path / "out", "-q")
-    assert_refused(outcome, "catenary.spans", "GB", "--max-memory", "--no-limits")
+    short = run_cli("check", path, "--json")
+    assert short.code == 0, short.err
+    data = json.loads(short.out)
+    assert data["domain"] == "trimmed" and data["dofs"] < 10_000 and data["droppers"] < 100
+    # the whole 18 km line of repeat = 300 over the whole pass, recorded every 5 ms: 144000
+    # DOFs x 430000 steps, about 740 s estimated, over a 300 s limit
+    whole = _write(tmp_path, **{"catenary.spans.0.repeat": 300, "run.domain": "full",
+                                "run.end_position": 17_900.0, "run.output_interval": 0.005,
+                                "statistics.section": [1000.0, 17_000.0]})
+    outcome = run_cli("run", whole, "-o", tmp_path / "out", "-q", "--max-time", "300")
+    assert_refused(outcome, "run.time_step", "min (limit 5 min", "--max-time", "--no-limits")
     assert not (tmp_path / "out").exists()
-    assert_refused(run_cli("check", path), "catenary.spans")
-    allowed = run_cli("check", path, "--no-limits", "--json")
+    allowed = run_cli("check", whole, "--no-limits", "--json")
     assert allowed.code == 0, allowed.err
     data = json.loads(allowed.out)
-    assert data["dofs"] > 400_000 and data["droppers"] == 9000
-    assert data["memory_bytes"] > 50e9 and data["limits"]["max_memory_bytes"] is None
+    assert data["domain"] == "full" and data["dofs"] > 140_000 and data["droppers"] == 2700
+    assert data["time_s"] > 300 and data["limits"]["max_time_s"] is None
 
 
 @pytest.mark.slow  # 2 s: the strict-type walk of 5000 span tables
-def test_5000_span_tables_are_refused(tmp_path: Path) -> None:
+def test_5000_span_tables_are_counted_as_the_model_that_runs(tmp_path: Path) -> None:
+    # 300 km of line in 5000 tables: the 60 m run keeps a few spans; the whole line is
+    # 2.4 million DOFs (refused at 1730 GB for its dense dropper columns until issue 18)
     data = shared_case.data()
     span = {**data["catenary"]["spans"][0], "repeat": 1}
     data["catenary"]["spans"] = [span] * 5000
     path = tmp_path / "case.toml"
     path.write_text(tomli_w.dumps(data), encoding="utf-8")
-    assert_refused(run_cli("check", path), "catenary.spans", "300 km")
+    short = run_cli("check", path, "--json")
+    assert short.code == 0, short.err
+    assert json.loads(short.out)["domain"] == "trimmed"
+    assert json.loads(short.out)["dofs"] < 10_000
+    data["run"]["domain"] = "full"
+    path.write_text(tomli_w.dumps(data), encoding="utf-8")
+    whole = run_cli("check", path, "--json", "--max-memory", "1")
+    assert_refused(whole, "run.output_interval", "GB (limit 1 GB", "--max-memory")
 
 
 def test_a_short_time_step_is_refused_over_the_time_limit_unless_allowed(tmp_path: Path

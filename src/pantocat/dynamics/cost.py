@@ -7,17 +7,21 @@ into a peak memory and a time with constants measured on the project's machine b
 the CPU time of the run, one thread: its wall time on an idle core (other jobs on the same
 cores stretch the wall time, 2-4x on the project's machine under load):
 
-- memory: the static solver's dropper influence columns K⁻¹ (e_mw - e_cw), dense
-  (n_dofs, n_droppers) float64 arrays, twice over while they are solved (right-hand sides and
-  solution), when slack droppers are modelled (``compression_stiffness_ratio < 1``), or later
-  the recorded signals (:func:`pantocat.dynamics.feasibility.recorded_bytes`)
-  :data:`RECORD_COPIES` times (the recorder and the result Dataset), whichever is larger; plus
-  the banded matrices and work arrays (:data:`BYTES_PER_DOF`) and the process itself
-  (:data:`PROCESS_BYTES`: Python, NumPy, SciPy, Numba and the compiled loop);
+The counts are those of the model the run builds (:func:`modelled_case`): by default the
+spans of the speed-aware domain rule and the pass stopped after the section
+(:func:`pantocat.dynamics.domain.trimmed_domain`), the moving window's widest window with
+``run.domain = "window"``, the whole line with ``"full"`` (or virtual sensors).
+
+- memory: the recorded signals (:func:`pantocat.dynamics.feasibility.recorded_bytes`)
+  :data:`RECORD_COPIES` times (the recorder and the result Dataset), the banded matrices and
+  work arrays (:data:`BYTES_PER_DOF`) and the process itself (:data:`PROCESS_BYTES`: Python,
+  NumPy, SciPy, Numba and the compiled loop). The static solver's dropper influence columns
+  K⁻¹ (e_mw - e_cw) are solved only for the droppers a static equilibrium slackens
+  (:meth:`pantocat.statics.equilibrium.StaticSolver.dropper_columns`), a few columns at most:
+  not counted;
 - time: the preparation (mesh, form finding, assembly, factor: :data:`PREPARE_S_PER_DOF` per
-  DOF; the dense dropper columns: :data:`COLUMNS_S_PER_ENTRY` per (DOF, dropper) entry) and the
-  time loop (:data:`LOOP_S_PER_DOF_STEP` per DOF and step: the banded solve of every step runs
-  over the whole line) plus :data:`RUN_OVERHEAD_S`.
+  DOF) and the time loop (:data:`LOOP_S_PER_DOF_STEP` per DOF and step: the banded solve of
+  every step runs over the whole model) plus :data:`RUN_OVERHEAD_S`.
 
 :func:`cost_errors` compares the estimate with :class:`Limits` (by default half of this
 machine's memory and one hour per run) and names the field that drives the excess.
@@ -32,7 +36,9 @@ from typing import Any
 
 import numpy as np
 
+from pantocat.dynamics.domain import trim_case, trimmed_domain
 from pantocat.dynamics.feasibility import recorded_bytes
+from pantocat.dynamics.window import refuse_reason, window_plan
 from pantocat.errors import CaseError, CaseErrors
 from pantocat.model.case import Case
 
@@ -49,22 +55,13 @@ PREPARE_S_PER_DOF = 1.0e-5
 """Preparation time per DOF [s]: mesh, form finding, assembly and factor
 (benchmarks/cost_calibration.py: 7-11 µs of CPU time)."""
 
-COLUMNS_S_PER_ENTRY = 5.0e-8
-"""Time per entry of the dense dropper influence columns [s] (a banded solve per dropper;
-benchmarks/cost_calibration.py: 33-55 ns of CPU time)."""
-
 BYTES_PER_DOF = 8 * 48
 """Memory per DOF [bytes] of the banded matrices (mass, stiffness, effective matrix and its
 factor, half-bandwidth 5: 6 rows each), the static solver's and the loop's work vectors."""
 
-COLUMN_COPIES = 2
-"""Dense (n_dofs, n_droppers) arrays alive at once while the dropper columns are solved (the
-right-hand sides and the solution; benchmarks/cost_calibration.py: peak 2.1x one array)."""
-
 RECORD_COPIES = 2
 """Copies of the recorded signals alive at the peak (the recorder and the result Dataset;
-benchmarks/cost_calibration.py traced 1.2x on a 14x longer run, rounded up). The recorder is
-allocated after the dense dropper columns are freed, so the peak is the larger of the two."""
+benchmarks/cost_calibration.py traced 1.2x on a 14x longer run, rounded up)."""
 
 PROCESS_BYTES = 4e8
 """Memory of the process before any model [bytes]: Python, NumPy, SciPy, xarray, Numba and
@@ -128,17 +125,18 @@ class RunCost:
     droppers
         Droppers of the model (every contact wire's own).
     line_length_m
-        Length of the line [m].
+        Length of the line [m] (the whole line's, whatever the model keeps).
+    domain
+        The model counted: ``"trimmed"``, ``"window"`` or ``"full"`` (:func:`modelled_case`).
     memory_bytes
-        Estimated peak memory [bytes]: ``process`` + ``matrices`` + the larger of
-        ``dropper_columns`` and ``recorded_signals``.
+        Estimated peak memory [bytes], the sum of ``memory_parts_bytes``.
     memory_parts_bytes
-        ``dropper_columns``, ``recorded_signals``, ``matrices``, ``process`` [bytes].
+        ``recorded_signals``, ``matrices``, ``process`` [bytes].
     time_s
         Estimated time [s] of the simulation on an idle core (without writing its files),
         the sum of ``time_parts_s``.
     time_parts_s
-        ``preparation``, ``dropper_columns``, ``time_loop`` [s].
+        ``preparation``, ``time_loop`` [s].
     """
 
     steps: int
@@ -146,6 +144,7 @@ class RunCost:
     dofs: int
     droppers: int
     line_length_m: float
+    domain: str
     memory_bytes: float
     memory_parts_bytes: dict[str, float]
     time_s: float
@@ -188,6 +187,45 @@ def estimate_dofs(case: Case) -> tuple[int, int]:
     return nodes * components, droppers * cat.contact_wires
 
 
+def modelled_case(case: Case) -> tuple[Case, str, float]:
+    """The case whose model a run of ``case`` builds, as :func:`pantocat.simulate` chooses it.
+
+    Parameters
+    ----------
+    case
+        A validated case.
+
+    Returns
+    -------
+    tuple of Case, str and float
+        The case counted (the trimmed case of :func:`pantocat.dynamics.domain.trim_case` by
+        default, else ``case``), the domain (``"trimmed"``, ``"window"``, ``"full"``) and the
+        fraction of its DOFs the model holds at once (the widest window's spans over the
+        line's with ``run.domain = "window"``, else 1).
+    """
+    domain = case.run.domain or "trimmed"
+    if case.run.domain is None and case.sensors:
+        return case, "full", 1.0  # virtual sensors record the whole run
+    if domain == "trimmed":
+        try:
+            report = trimmed_domain(case)
+            if report.trimmed:
+                return trim_case(case, report), "trimmed", 1.0
+        except (ValueError, ArithmeticError, CaseErrors):  # the run falls back to the full line
+            pass
+        return case, "full", 1.0
+    if domain == "window":
+        try:
+            plan = window_plan(case)
+        except CaseError:
+            return case, "full", 1.0  # refused by the run itself, with the same error
+        if refuse_reason(case, plan) is not None:
+            return case, "full", 1.0
+        most = max(b - a for a, b in zip(plan.first_spans, plan.last_spans, strict=True))
+        return case, "window", min(1.0, most / (len(case.catenary.support_positions) - 1))
+    return case, "full", 1.0
+
+
 def estimate_cost(case: Case) -> RunCost:
     """Estimate what one run of ``case`` costs (see the module docstring).
 
@@ -199,29 +237,26 @@ def estimate_cost(case: Case) -> RunCost:
     Returns
     -------
     RunCost
-        Steps, DOFs, the peak memory [bytes] and the wall time [s], with their parts.
+        Steps, DOFs, the peak memory [bytes] and the wall time [s], with their parts, of the
+        model the run builds (:func:`modelled_case`).
     """
-    run = case.run
-    dofs, droppers = estimate_dofs(case)
+    modelled, domain, fraction = modelled_case(case)
+    run = modelled.run
+    dofs, droppers = estimate_dofs(modelled)
+    dofs, droppers = math.ceil(dofs * fraction), math.ceil(droppers * fraction)
     steps = run.n_steps
-    slack = case.catenary.droppers.compression_stiffness_ratio < 1.0
-    entries = float(dofs) * droppers if slack else 0.0
     memory = {
-        "dropper_columns": COLUMN_COPIES * 8.0 * entries,
-        "recorded_signals": RECORD_COPIES * recorded_bytes(case),
+        "recorded_signals": RECORD_COPIES * recorded_bytes(modelled),
         "matrices": float(BYTES_PER_DOF * dofs),
         "process": PROCESS_BYTES,
     }
-    peak = (max(memory["dropper_columns"], memory["recorded_signals"]) + memory["matrices"]
-            + memory["process"])
     time = {
         "preparation": PREPARE_S_PER_DOF * dofs + RUN_OVERHEAD_S,
-        "dropper_columns": COLUMNS_S_PER_ENTRY * entries,
         "time_loop": LOOP_S_PER_DOF_STEP * float(dofs) * steps,
     }
     return RunCost(steps=steps, recorded_samples=steps // run.record_every + 1, dofs=dofs,
-                   droppers=droppers, line_length_m=case.catenary.length,
-                   memory_bytes=peak, memory_parts_bytes=memory,
+                   droppers=droppers, line_length_m=case.catenary.length, domain=domain,
+                   memory_bytes=sum(memory.values()), memory_parts_bytes=memory,
                    time_s=sum(time.values()), time_parts_s=time)
 
 
@@ -259,10 +294,9 @@ def cost_errors(case: Case, cost: RunCost, limits: Limits, *, concurrent: int = 
     Returns
     -------
     list of CaseError
-        Empty when the run fits. The memory error names ``catenary.spans`` when the dropper
-        columns dominate, ``run.output_interval`` when the recorded signals do, else
-        ``run.element_length``; the time error ``run.time_step`` when the time loop dominates,
-        else ``catenary.spans``.
+        Empty when the run fits. The memory error names ``run.output_interval`` when the
+        recorded signals dominate, else ``run.element_length``; the time error
+        ``run.time_step`` when the time loop dominates, else ``catenary.spans``.
     """
     errors: list[CaseError] = []
     run = case.run
@@ -274,12 +308,7 @@ def cost_errors(case: Case, cost: RunCost, limits: Limits, *, concurrent: int = 
         who = f" x {concurrent} workers" if concurrent > 1 else ""
         head = (f"the run would need an estimated {_gb(memory)}{who} (limit "
                 f"{_gb(limits.max_memory_bytes)}; `max_memory` or `no_limits` to allow it)")
-        if biggest == "dropper_columns":
-            errors.append(CaseError(
-                prefix + "catenary.spans", f"{len(case.catenary.span_lengths)} spans",
-                f"{head}: {cost.line_length_m / 1000:.3g} km of line with {cost.droppers} "
-                f"droppers and {cost.dofs} DOFs; shorten the line"))
-        elif biggest == "recorded_signals":
+        if biggest == "recorded_signals":
             errors.append(CaseError(
                 prefix + "run.output_interval", run.output_interval,
                 f"{head}: {cost.recorded_samples} recorded samples; record less often or "

@@ -416,8 +416,6 @@ def window_shared(wcase: Case, free_ends: tuple[bool, bool], impedance: tuple[fl
     dofs, z = _end_dofs(system, free_ends, impedance, wcase.catenary.contact_wire_count)
     s_lower[0, dofs] += (1.0 + coefficients.alpha) * coefficients.a1 * z
     solver = StaticSolver(system)
-    if system.droppers.compression_ratio < 1.0:
-        _ = solver.dropper_columns
     shared = SharedSystem(shared_key(wcase) if key is None else key, system, configuration,
                           coefficients, s_lower, cholesky(s_lower), solver)
     return shared, dofs, z

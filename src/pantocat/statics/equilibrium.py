@@ -17,7 +17,6 @@ equations.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -213,11 +212,16 @@ def loaded_wires(system: CatenarySystem, x: float) -> NDArray[np.int64]:
 
 
 class StaticSolver:
-    """Static solutions of one catenary system; factorizes K once and caches dropper columns."""
+    """Static solutions of one catenary system; factorizes K once and caches the dropper
+    columns it has needed."""
 
     def __init__(self, system: CatenarySystem) -> None:
         self.system = system
         self._factor = cholesky(system.stiffness)
+        # K⁻¹ (e_mw - e_cw) of each dropper the active set has made slack, by dropper index:
+        # solved on demand (a dense (n_dofs, n_droppers) block for all of them cost 0.13 s and
+        # 28 MB on EN 50318, 70 GB on a 60 km line, and most equilibria have no slack dropper)
+        self._columns: dict[int, NDArray[np.float64]] = {}
 
     def with_system(self, system: CatenarySystem) -> StaticSolver:
         """A solver for ``system``, which must have the same stiffness matrix and droppers (only
@@ -228,20 +232,38 @@ class StaticSolver:
         other = object.__new__(StaticSolver)
         other.system = system
         other._factor = self._factor
-        if "dropper_columns" in self.__dict__:
-            other.__dict__["dropper_columns"] = self.__dict__["dropper_columns"]
+        other._columns = self._columns
         return other
 
-    @cached_property
-    def dropper_columns(self) -> NDArray[np.float64]:
-        """K⁻¹ (e_mw - e_cw) for every dropper, shape (n_dofs, n_droppers)."""
-        drop = self.system.droppers
-        sources = np.zeros((self.system.n_dofs, drop.node.size))
-        cols = np.arange(drop.node.size)
-        has_mw, has_cw = drop.messenger_dof >= 0, drop.contact_dof >= 0
-        sources[drop.messenger_dof[has_mw], cols[has_mw]] += 1.0
-        sources[drop.contact_dof[has_cw], cols[has_cw]] -= 1.0
-        return cho_solve(self._factor, sources)
+    def dropper_columns(self, droppers: NDArray[np.int64]) -> NDArray[np.float64]:
+        """K⁻¹ (e_mw - e_cw) of the given droppers, shape (n_dofs, droppers.size); the ones not
+        yet cached are solved together and kept.
+
+        Parameters
+        ----------
+        droppers
+            Dropper indices (into ``system.droppers``).
+
+        Returns
+        -------
+        numpy.ndarray
+            One column per dropper [m/N].
+        """
+        missing = [int(d) for d in droppers if int(d) not in self._columns]
+        if missing:
+            drop = self.system.droppers
+            sources = np.zeros((self.system.n_dofs, len(missing)))
+            for col, d in enumerate(missing):
+                if drop.messenger_dof[d] >= 0:
+                    sources[drop.messenger_dof[d], col] += 1.0
+                if drop.contact_dof[d] >= 0:
+                    sources[drop.contact_dof[d], col] -= 1.0
+            solved = cho_solve(self._factor, sources)
+            for col, d in enumerate(missing):
+                self._columns[d] = solved[:, col].copy()
+        if droppers.size == 0:
+            return np.zeros((self.system.n_dofs, 0))
+        return np.column_stack([self._columns[int(d)] for d in droppers])
 
     def solve(self, x: float, force: float) -> StaticState:
         """Equilibrium under a prescribed upward point force ``force`` [N] on the contact wire
@@ -266,7 +288,6 @@ class StaticSolver:
                                  for x, w in zip(positions, wires, strict=True)])
         contact_columns = cho_solve(self._factor, loads)
         compliance = loads.T @ contact_columns  # (P, P) wire displacement per unit force
-        columns = self.dropper_columns if slack_modelled else np.zeros((system.n_dofs, 0))
         # couplings of every dropper with the contact points and with each other (all small)
         g_point = (_take_rows(contact_columns, drop.messenger_dof)
                    - _take_rows(contact_columns, drop.contact_dof))
@@ -279,6 +300,7 @@ class StaticSolver:
         ratio = drop.compression_ratio
         for _ in range(_MAX_ITERATIONS):
             active = np.flatnonzero(slack)
+            columns = self.dropper_columns(active)  # (n_dofs, active.size)
             m = n_p + n_c + active.size
             a = np.zeros((m, m))
             b = np.zeros(m)
@@ -296,7 +318,7 @@ class StaticSolver:
                     a[row, f_rows] = k_c * compliance[c]
                     a[row, row] += 1.0
                     a[row, :n_p] = -k_c * contact.weights[c]
-                    a[row, d_rows] = k_c * (loads[:, c] @ columns[:, active])
+                    a[row, d_rows] = k_c * (loads[:, c] @ columns)
                     b[row] = k_c * gap0[c]
                 for c in np.flatnonzero(~touching):
                     a[n_p + c, n_p + c] = 1.0
@@ -304,8 +326,8 @@ class StaticSolver:
                 a[f_rows, f_rows] = np.eye(n_c)
                 b[f_rows] = 0.0 if prescribed is None else prescribed
             if active.size:
-                g_active = (_take_rows(columns[:, active], drop.messenger_dof[active])
-                            - _take_rows(columns[:, active], drop.contact_dof[active]))
+                g_active = (_take_rows(columns, drop.messenger_dof[active])
+                            - _take_rows(columns, drop.contact_dof[active]))
                 scale = ((1.0 - ratio) * drop.stiffness[active])[:, None]
                 a[d_rows, f_rows] = -scale * g_point[active]
                 a[d_rows, d_rows] = np.eye(active.size) - scale * g_active
@@ -314,7 +336,7 @@ class StaticSolver:
             up = solution[:n_p]
             f = solution[f_rows]
             c_slack = solution[d_rows]
-            u = contact_columns @ f + columns[:, active] @ c_slack
+            u = contact_columns @ f + columns @ c_slack
             tension = drop.preload + drop.stiffness * (take(u, drop.messenger_dof)
                                                        - take(u, drop.contact_dof))
             new_slack = (tension < 0.0) & slack_modelled

@@ -111,7 +111,5 @@ def prepare_shared(case: Case, contact_wire_section: NDArray[np.float64] | None 
     s_lower = p * system.mass + q * system.stiffness
     factor = cholesky(s_lower)
     solver = StaticSolver(system)
-    if system.droppers.compression_ratio < 1.0:
-        _ = solver.dropper_columns  # computed once here, shared by every run of this system
     return SharedSystem(shared_key(case), system, configuration, coefficients, s_lower, factor,
                         solver, contact_wire_section)
