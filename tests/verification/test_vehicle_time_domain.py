@@ -46,8 +46,12 @@ def test_a_sinusoidal_profile_drives_the_roof_like_the_time_integrated_vehicle()
         return np.concatenate([v, inverse @ (force - c_all @ v - k_all @ z)])
 
     t = np.arange(n) * dt
-    sol = solve_ivp(rhs, (0, t[-1]), np.zeros(20), t_eval=t, method="Radau", rtol=1e-8,
-                    atol=1e-11)
+    # the system is linear: its constant Jacobian spares Radau the finite differences
+    jacobian = np.block([[np.zeros((10, 10)), np.eye(10)],
+                         [-inverse @ k_all, -inverse @ c_all]])
+    # rtol 1e-6: far tighter than the comparison's 2e-3 of the peak (1e-8 took 4x as long)
+    sol = solve_ivp(rhs, (0, t[-1]), np.zeros(20), t_eval=t, method="Radau", rtol=1e-6,
+                    atol=1e-9, jac=jacobian)
     roof = sol.y[0] + vehicle.pantograph_position * sol.y[1]
     assert np.abs(roof).max() > 1e-3  # the roof does move
     np.testing.assert_allclose(motion.displacement, roof, rtol=0, atol=2e-3 * np.abs(roof).max())
