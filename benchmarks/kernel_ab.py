@@ -17,13 +17,18 @@ step of each. The variants:
   sweep of the solve fused in too (``run_steps_fused_forward``, Newmark only); ``--block``
   sets the fused variants' rows per block; ``--profile`` times the
   step's stages alone (mass product, solve, update) with the bytes each streams;
+- SIMD lanes (issue 18; ``--lanes``): the four chains of the solve in the lanes of one AVX2
+  register (``_four_chains_lanes``, the default) against the scalar lockstep
+  (``linear_operator(..., lanes=False)``), the whole step and its contact force compared bit
+  for bit; ``--profile`` adds the solve alone with each, with the gather and scatter of b as
+  standalone passes (:func:`_lanes_standalone`) and those passes alone;
 - stages: ``run_steps`` written as inlined stage functions (issue 14) against the frozen copy of
   the single 371-line loop it replaced (``_run_steps_before.py``), on the EN 50318 case and on
   the two-pantograph case (two contact points); with ``--calls`` also the stages compiled as
   plain ``@njit`` functions called from the loop instead of inlined.
 
-Run: ``python benchmarks/kernel_ab.py [--calls] [--stages] [--traffic] [--profile] [--block N]
-[--rounds N] [--steps N]``
+Run: ``python benchmarks/kernel_ab.py [--calls] [--stages] [--traffic] [--lanes] [--profile]
+[--block N] [--rounds N] [--steps N]``
 """
 
 from __future__ import annotations
@@ -43,6 +48,7 @@ from numba import njit, uint64
 from numpy.typing import NDArray
 
 from pantocat.dynamics import _kernels as kernels
+from pantocat.dynamics._lanes import load4, row_backward, row_forward, store4
 from pantocat.dynamics.simulate import PreparedRun, _initial_state, _recorder, _workspace, prepare
 from pantocat.io.case_file import load_case
 from pantocat.system.shared import prepare_shared
@@ -124,13 +130,15 @@ def stage_variants(prepared: PreparedRun, calls: bool) -> dict[str, Variant]:
     return variants
 
 
-def storage_operator(prepared: PreparedRun, single_factor: bool, stencil_mass: bool
-                     ) -> kernels.LinearOperator:
-    """The case's operator with the chosen storage of the parts' factor and of M."""
+def storage_operator(prepared: PreparedRun, single_factor: bool, stencil_mass: bool,
+                     lanes: bool = False) -> kernels.LinearOperator:
+    """The case's operator with the chosen storage of the parts' factor and of M (and the
+    SIMD lanes of the solve or, by default here, the scalar lockstep the traffic variants
+    were measured with)."""
     shared = prepare_shared(prepared.case)
     return kernels.linear_operator(shared.factor, shared.system.mass, prepared.operator.coef,
                                    shared.effective_matrix, single_factor=single_factor,
-                                   stencil_mass=stencil_mass)
+                                   stencil_mass=stencil_mass, lanes=lanes)
 
 
 # ---- the update fused with the next step's M z (measured, not adopted) ---------------------
@@ -393,16 +401,26 @@ def traffic_variants(prepared: PreparedRun) -> dict[str, Variant]:
             prepared, storage_operator(prepared, False, False)),
         "one factor array": operator_variant(prepared, storage_operator(prepared, True, False)),
         "stencil mass product": operator_variant(prepared, storage_operator(prepared, False, True)),
-        "both (default)": operator_variant(prepared, storage_operator(prepared, True, True)),
-        "both, update fused with M z": Variant(run_steps_fused(), prepared.operator,
-                                               prepared.line, prepared.droppers),
+        "both": operator_variant(prepared, storage_operator(prepared, True, True)),
     }
-    op = prepared.operator
+    op = variants["both"].operator  # the fused variants edit the scalar lockstep's source
+    variants["both, update fused with M z"] = Variant(run_steps_fused(), op, prepared.line,
+                                                      prepared.droppers)
     if (op.coef[kernels.ALPHA] == 0.0 and op.chain_factor.shape[0] > 0
             and op.stencil_rows[1] > op.stencil_rows[0]):
         variants["both, update, M z and forward sweep fused"] = Variant(
             run_steps_fused_forward(), op, prepared.line, prepared.droppers)
+    variants["default"] = operator_variant(prepared, prepared.operator)  # both + SIMD lanes
     return variants
+
+
+def lane_variants(prepared: PreparedRun) -> dict[str, Variant]:
+    """The solve's four chains in SIMD lanes (the default) and in the scalar lockstep."""
+    return {
+        "scalar lockstep (lanes=False)": operator_variant(
+            prepared, storage_operator(prepared, True, True, lanes=False)),
+        "default": operator_variant(prepared, prepared.operator),
+    }
 
 
 def agreement(prepared: PreparedRun, variants: dict[str, Variant], steps: int) -> str:
@@ -414,8 +432,7 @@ def agreement(prepared: PreparedRun, variants: dict[str, Variant], steps: int) -
         variant.kernel(variant.operator, variant.line, prepared.points, variant.droppers,
                        prepared.pantograph, state, work, rec, 0, steps)
         forces.append(rec.contact_force.copy())
-    default = forces[list(variants).index("both (default)")] if "both (default)" in variants \
-        else forces[0]
+    default = forces[list(variants).index("default")] if "default" in variants else forces[0]
     lines = [f"| {name} | {np.max(np.abs(f - forces[0])):.1e} | "
              f"{'yes' if np.array_equal(f, forces[0]) else 'no'} | "
              f"{'yes' if np.array_equal(f, default) else 'no'} |"
@@ -440,6 +457,96 @@ def _repeat_solve(op: kernels.LinearOperator, source: Any, b: Any, reps: int) ->
         kernels.cholesky_solve_inplace(op, b)
 
 
+@njit(fastmath={"contract"})
+def _lanes_standalone(f: Any, f4: Any, b4: Any, starts: Any, lengths: Any, b: Any) -> None:
+    """``kernels._four_chains_lanes`` with the gather of b into b4 and the scatter back as
+    passes of their own (all rows of the common length), the sweeps on b4 alone: the
+    alternative to gathering and scattering inside the sweeps. Same arithmetic, bit-identical."""
+    m = lengths.min()
+    for t in range(m):
+        for c in range(4):
+            b4[t, c] = b[starts[c] + t]
+    for t in range(1, 5):  # forward: the first rows, scalar, on b4
+        for c in range(4):
+            s = b4[t, c]
+            for k in range(t, 0, -1):
+                s -= f4[t - k, k, c] * b4[t - k, c]
+            b4[t, c] = s
+    w, rw = uint64(4), uint64(24)
+    p5, p4, p3, p2, p1 = (load4(b4, 0), load4(b4, 4), load4(b4, 8), load4(b4, 12),
+                          load4(b4, 16))
+    for row in range(5, m):
+        t = uint64(row)
+        i = t * rw
+        x = row_forward(load4(b4, t * w), load4(f4, i - uint64(100)), p5,
+                        load4(f4, i - uint64(80)), p4, load4(f4, i - uint64(60)), p3,
+                        load4(f4, i - uint64(40)), p2, load4(f4, i - uint64(20)), p1)
+        store4(b4, t * w, x)
+        p5, p4, p3, p2, p1 = p4, p3, p2, p1, x
+    for t in range(m - 5, m):
+        for c in range(4):
+            b[starts[c] + t] = b4[t, c]
+    for j in range(4):
+        for t in range(m, lengths[j]):
+            r = starts[j] + t
+            s = b[r]
+            for k in range(5, 0, -1):
+                s -= f[r - k, k] * b[r - k]
+            b[r] = s
+    for j in range(4):
+        last = starts[j] + lengths[j] - 1
+        for t in range(5 + lengths[j] - m):
+            r = last - t
+            s = b[r] * f[r, 0]
+            for k in range(min(5, t), 0, -1):
+                s -= f[r, k] * b[r + k]
+            b[r] = s
+    for t in range(m - 5, m):
+        for c in range(4):
+            b4[t, c] = b[starts[c] + t]
+    e = uint64(m - 6)
+    p1, p2, p3, p4, p5 = (load4(b4, (e + 1) * w), load4(b4, (e + 2) * w), load4(b4, (e + 3) * w),
+                          load4(b4, (e + 4) * w), load4(b4, (e + 5) * w))
+    for u in range(m - 5):
+        t = e - uint64(u)
+        i = t * rw
+        x = row_backward(load4(b4, t * w), load4(f4, i), load4(f4, i + uint64(20)), p5,
+                         load4(f4, i + uint64(16)), p4, load4(f4, i + uint64(12)), p3,
+                         load4(f4, i + uint64(8)), p2, load4(f4, i + uint64(4)), p1)
+        store4(b4, t * w, x)
+        p5, p4, p3, p2, p1 = p4, p3, p2, p1, x
+    for t in range(m - 5):
+        for c in range(4):
+            b[starts[c] + t] = b4[t, c]
+
+
+@njit
+def _solve_standalone(op: kernels.LinearOperator, b: Any) -> None:
+    """``kernels._partitioned_solve`` with :func:`_lanes_standalone` for the chains."""
+    _lanes_standalone(op.chain_factor, op.chain_lanes, op.chain_lanes_work, op.part_start,
+                      op.part_length, b)
+    kernels._separators_and_spikes(op, b)
+
+
+@njit
+def _repeat_solve_standalone(op: kernels.LinearOperator, source: Any, b: Any, reps: int) -> None:
+    for _ in range(reps):
+        b[:] = source
+        _solve_standalone(op, b)
+
+
+@njit
+def _repeat_gather_scatter(op: kernels.LinearOperator, b: Any, b4: Any, reps: int) -> None:
+    starts, m = op.part_start, op.part_length.min()
+    for _ in range(reps):  # the two passes of _lanes_standalone alone
+        for t in range(m):
+            for c in range(4):
+                b4[t, c] = b[starts[c] + t]
+        for t in range(m):
+            for c in range(4):
+                b[starts[c] + t] = b4[t, c]
+
+
 @njit
 def _repeat_update(u: Any, v: Any, a: Any, rhs: Any, z: Any, reps: int) -> None:
     for _ in range(reps):  # the vector loop of _catenary_update, constant coefficients
@@ -459,8 +566,10 @@ def profile(prepared: PreparedRun, rounds: int, reps: int = 1000) -> str:
     rng = np.random.default_rng(0)
     x, out = rng.normal(size=n), np.zeros(n)
     vecs = [rng.normal(size=n) * 1e-3 for _ in range(5)]
-    ops = {name: variant.operator for name, variant in traffic_variants(prepared).items()}
-    before, after = ops["before: two factor copies, zero-free rows"], ops["both (default)"]
+    before = storage_operator(prepared, False, False)
+    after = storage_operator(prepared, True, True)  # scalar lockstep
+    lanes = prepared.operator  # the default: SIMD lanes
+    work = np.zeros((lanes.chain_lanes.shape[0], 4))
 
     def nbytes(*arrays: Any) -> int:
         return sum(int(np.asarray(a).nbytes) for a in arrays)
@@ -475,6 +584,13 @@ def profile(prepared: PreparedRun, rounds: int, reps: int = 1000) -> str:
                                             before.chain_inv_diag) + 6 * nbytes(x)),
         "b = r; S⁻¹ b, one factor array": (lambda: _repeat_solve(after, x, out, reps),
                                     nbytes(after.chain_factor) + 6 * nbytes(x)),
+        "b = r; S⁻¹ b, SIMD lanes (default)": (lambda: _repeat_solve(lanes, x, out, reps),
+                                         nbytes(lanes.chain_lanes) + 8 * nbytes(x)),
+        "b = r; S⁻¹ b, SIMD lanes, standalone gather/scatter": (
+            lambda: _repeat_solve_standalone(lanes, x, out, reps),
+            nbytes(lanes.chain_lanes) + 12 * nbytes(x)),
+        "gather b → b4 and scatter back alone": (
+            lambda: _repeat_gather_scatter(lanes, x, work, reps), 4 * nbytes(x)),
         "update u, v, a, z": (lambda: _repeat_update(*vecs, reps), 8 * nbytes(x)),
     }
     for fn, _ in stages.values():  # compile
@@ -493,16 +609,22 @@ def profile(prepared: PreparedRun, rounds: int, reps: int = 1000) -> str:
 
 
 def main(calls: bool = False, only_stages: bool = False, rounds: int = ROUNDS,
-         steps: int = STEPS, traffic: bool = False, profiling: bool = False) -> str:
+         steps: int = STEPS, traffic: bool = False, profiling: bool = False,
+         lanes: bool = False) -> str:
     prepared = prepare(load_case("en50318-2002"))
     tables = []
-    if (profiling or not (traffic or only_stages)):
+    focused = traffic or profiling or lanes
+    if (profiling or not (focused or only_stages)):
         tables.append(profile(prepared, rounds))
-    if (traffic or not (profiling or only_stages)):
+    if (traffic or not (focused or only_stages)):
         variants = traffic_variants(prepared)
         tables.append(compare(prepared, variants, "memory traffic", rounds, steps))
         tables.append(agreement(prepared, variants, steps))
-    if traffic or profiling:
+    if (lanes or not (focused or only_stages)):
+        variants = lane_variants(prepared)
+        tables.append(compare(prepared, variants, "solve's chains in SIMD lanes", rounds, steps))
+        tables.append(agreement(prepared, variants, steps))
+    if focused:
         body = "\n\n".join(tables)
         text = (f"Time per step [µs] of the EN 50318 loop (300 km/h), {rounds} interleaved runs "
                 f"of {steps} steps each per variant, wall and thread CPU time:\n\n{body}")
@@ -542,6 +664,8 @@ if __name__ == "__main__":
     parser.add_argument("--stages", action="store_true", help="only the time-loop tables")
     parser.add_argument("--traffic", action="store_true",
                         help="only the memory-traffic variants (issue 18; with --profile: both)")
+    parser.add_argument("--lanes", action="store_true",
+                        help="only the SIMD lanes against the scalar lockstep (issue 18)")
     parser.add_argument("--profile", action="store_true",
                         help="only the stages timed alone, with their bytes")
     parser.add_argument("--block", type=int, default=FUSED_BLOCK,
@@ -550,4 +674,5 @@ if __name__ == "__main__":
     parser.add_argument("--steps", type=int, default=STEPS, help="steps per timed run")
     args = parser.parse_args()
     FUSED_BLOCK = args.block  # read when the fused kernels compile, on their first call
-    main(args.calls, args.stages, args.rounds, args.steps, args.traffic, args.profile)
+    main(args.calls, args.stages, args.rounds, args.steps, args.traffic, args.profile,
+         args.lanes)

@@ -2,11 +2,15 @@
 
 The parts' factor in one array (``chain_factor``, S_j = U D Uᵀ) and the mass product by constant
 stencils with exception rows, compared with SciPy's banded solve and the NumPy band product
-:func:`pantocat.fem.banded.band_matvec`. The catenary is three EN 50318 spans (0.25 m elements,
+:func:`pantocat.fem.banded.band_matvec`; the four chains of the solve in SIMD lanes, bit for bit
+against the scalar lockstep. The catenary is three EN 50318 spans (0.25 m elements,
 kd = 5, 2900 DOFs): large enough to be partitioned into four chains.
 """
 
 from __future__ import annotations
+
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -101,3 +105,72 @@ def test_irregular_mass_keeps_the_zero_free_rows(catenary: tuple[NDArray[np.floa
     kernels.mass_product(op, x, out)
     expected = band_matvec(irregular, x)
     assert np.max(np.abs(out - expected)) <= RTOL * np.max(np.abs(expected))
+
+
+# ---- the four chains in SIMD lanes (issue 18) -------------------------------------------------
+
+
+def _diagonally_dominant_band(rng: np.random.Generator, n: int, kd: int = 5
+                              ) -> NDArray[np.float64]:
+    """A random SPD band (strictly diagonally dominant) in LAPACK lower storage."""
+    lower = rng.uniform(-1.0, 1.0, size=(kd + 1, n))
+    for k in range(kd + 1):
+        lower[k, n - k:] = 0.0
+    lower[0] = 2.0 * kd + rng.uniform(0.5, 1.0, size=n)  # > twice kd off-diagonal entries of 1
+    return lower
+
+
+def test_simd_lanes_solve_is_bit_identical_to_the_scalar_lockstep(
+        catenary: tuple[NDArray[np.float64], ...]) -> None:
+    op = _operator(catenary)
+    scalar = _operator(catenary, lanes=False)
+    m = int(op.part_length.min())
+    assert op.chain_lanes.shape == (m, 6, 4) and scalar.chain_lanes.shape[0] == 0
+    for c in range(4):  # the interleaved copy is the one-array factor's rows, chain-fastest
+        first = op.part_start[c]
+        assert np.array_equal(op.chain_lanes[:, :, c], op.chain_factor[first:first + m])
+    b = np.random.default_rng(9).normal(size=op.inv_diag.size)
+    x, x_scalar = b.copy(), b.copy()
+    kernels.cholesky_solve_inplace(op, x)
+    kernels.cholesky_solve_inplace(scalar, x_scalar)
+    # each lane evaluates the scalar row's expression in its order (the same fused
+    # multiply-adds): no tolerance, bit for bit
+    assert np.array_equal(x, x_scalar)
+    expected = scipy.linalg.cho_solve_banded(
+        (scipy.linalg.cholesky_banded(catenary[1], lower=True), True), b)
+    assert np.max(np.abs(x - expected)) <= RTOL * np.max(np.abs(expected))
+
+
+@pytest.mark.parametrize("extra", [0, 1, 2, 3, 7])
+def test_simd_lanes_with_unequal_parts(extra: int) -> None:
+    # n = 4 * 300 + 3 * 5 + extra rows: the last part is longer by ``extra`` rows (swept
+    # outside the lanes); bit-identical to the scalar lockstep, LAPACK to round-off
+    rng = np.random.default_rng(extra)
+    lower = _diagonally_dominant_band(rng, 4 * 300 + 15 + extra)
+    factor = scipy.linalg.cholesky_banded(lower, lower=True)
+    op = kernels.linear_operator(factor, lower, np.zeros(13), lower)
+    scalar = kernels.linear_operator(factor, lower, np.zeros(13), lower, lanes=False)
+    assert op.chain_lanes.shape[0] == 300 and int(op.part_length.max()) == 300 + extra
+    b = rng.normal(size=lower.shape[1])
+    x, x_scalar = b.copy(), b.copy()
+    kernels.cholesky_solve_inplace(op, x)
+    kernels.cholesky_solve_inplace(scalar, x_scalar)
+    assert np.array_equal(x, x_scalar)  # same operations in the same order (see above)
+    expected = scipy.linalg.cho_solve_banded((factor, True), b)
+    assert np.max(np.abs(x - expected)) <= RTOL * np.max(np.abs(expected))
+
+
+def test_simd_lanes_compile_to_packed_multiply_adds() -> None:
+    flags = Path("/proc/cpuinfo").read_text(encoding="utf-8") if Path("/proc/cpuinfo").exists() \
+        else ""
+    if not (" avx2" in flags and " fma" in flags):
+        pytest.skip("needs an x86 CPU with AVX2 and FMA")
+    kernel = kernels._four_chains_lanes
+    if not kernel.signatures:  # compiled by the tests above when they ran first
+        lower = _diagonally_dominant_band(np.random.default_rng(0), 1300)
+        op = kernels.linear_operator(scipy.linalg.cholesky_banded(lower, lower=True), lower,
+                                     np.zeros(13), lower)
+        kernels.cholesky_solve_inplace(op, np.ones(lower.shape[1]))
+    asm = kernel.inspect_asm(kernel.signatures[0])
+    # forward and backward rows: five multiply-adds each on four lanes in a ymm register
+    assert len(re.findall(r"vf(n)?m(add|sub)\d*pd\s[^\n]*ymm", asm)) >= 10

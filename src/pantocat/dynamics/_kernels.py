@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit, uint64
 from numpy.typing import NDArray
 
+from pantocat.dynamics._lanes import gather4, load4, row_backward, row_forward, scatter4, store4
 from pantocat.fem.partitioned import CHAINS, partition
 
 # Indices into LinearOperator.coef
@@ -105,6 +106,13 @@ class LinearOperator(NamedTuple):
     stencil_rows: NDArray[np.int64]  # (2,)
     stencil_fix_rows: NDArray[np.int64]  # (m,)
     stencil_fix_values: NDArray[np.float64]  # (m, 6)
+    # chain_factor's rows of the parts' common length m interleaved chain-fastest for the SIMD
+    # sweep (_four_chains_lanes, issue 18): chain_lanes[t, k, c] = chain_factor[part_start[c] +
+    # t, k], so one 4-wide vector holds the four chains' entry; chain_lanes_work (m, 4) is the
+    # sweep's interleaved copy of b (scratch). (0, 6, 4) and (0, 4) when unused (no
+    # chain_factor, or built with lanes=False): the scalar lockstep _four_chains_unit then.
+    chain_lanes: NDArray[np.float64]  # (m, kd + 1, 4)
+    chain_lanes_work: NDArray[np.float64]  # (m, 4)
 
 
 def _scaled_factor(factor_lower: NDArray[np.float64]
@@ -176,14 +184,17 @@ def _mass_stencils(values: NDArray[np.float64], run: NDArray[np.int64]
 def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.float64],
                     coef: NDArray[np.float64],
                     s_lower: NDArray[np.float64] | None = None, *, single_factor: bool = True,
-                    stencil_mass: bool = True) -> LinearOperator:
+                    stencil_mass: bool = True, lanes: bool = True) -> LinearOperator:
     """Build the kernel's operator from LAPACK lower band storage of L and of M.
 
     With ``s_lower`` (S itself, whose factor L is) the solves of the time loop use the
     partitioned factor of :mod:`pantocat.fem.partitioned` when S is large enough.
     ``single_factor`` and ``stencil_mass`` (the defaults) choose the parts' factor in one array
     and the stencil mass product where the layout allows, False the earlier storage
-    (``benchmarks/kernel_ab.py --traffic`` times them all).
+    (``benchmarks/kernel_ab.py --traffic`` times them all). ``lanes`` (the default) adds the
+    parts' factor interleaved for the SIMD sweep of the four chains (with the one-array factor
+    only), False keeps the scalar lockstep (``benchmarks/kernel_ab.py --lanes``); the results
+    are bit-identical.
     """
     kd1, n = factor_lower.shape
     kd = kd1 - 1
@@ -204,6 +215,7 @@ def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.fl
         chain = (forward[:0], backward[:0], inv_diag[:0], empty_i, empty_i.copy(),
                  np.zeros((0, kd, kd)), np.zeros((0, kd, kd)), np.zeros((0, 0)), np.zeros(0),
                  np.zeros((0, 4), dtype=np.int64), np.zeros(0), forward[:0])
+        lane_arrays = (np.zeros((0, kd1, 4)), np.zeros((0, 4)))
     else:
         # the scaled copies stay for other readers (the GPU backend stacks them); the CPU loop
         # streams only chain_factor when there is one
@@ -222,8 +234,25 @@ def linear_operator(factor_lower: NDArray[np.float64], mass_lower: NDArray[np.fl
                  parts.part_length.astype(np.int64), parts.coupling_left, parts.coupling_right,
                  parts.separator_inverse, np.zeros(parts.separator_inverse.shape[0]), meta,
                  np.concatenate(chunks), c_fact)
+        lane_arrays = _lanes_factor(c_fact, parts.part_start, parts.part_length, lanes)
     return LinearOperator(forward, backward, inv_diag, mass_rows, values, offsets, run,
-                          ell_values, ell_columns, coef, *chain, *stencils)
+                          ell_values, ell_columns, coef, *chain, *stencils, *lane_arrays)
+
+
+def _lanes_factor(chain_factor: NDArray[np.float64], starts: NDArray[np.int64],
+                  lengths: NDArray[np.int64], lanes: bool
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``chain_lanes`` and ``chain_lanes_work`` of :class:`LinearOperator`: the rows
+    [0, m) of the four parts of ``chain_factor`` interleaved chain-fastest (m the parts'
+    common length), and the scratch for the interleaved b; empty where not used."""
+    kd1 = chain_factor.shape[1]
+    if not lanes or chain_factor.shape[0] == 0 or starts.size != 4:
+        return np.zeros((0, kd1, 4)), np.zeros((0, 4))
+    m = int(lengths.min())
+    out = np.empty((m, kd1, 4))
+    for c in range(4):
+        out[:, :, c] = chain_factor[starts[c]:starts[c] + m]
+    return out, np.zeros((m, 4))
 
 
 def _ell_rows(mass_rows: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
@@ -779,6 +808,87 @@ def _four_chains_unit(f: NDArray[np.float64], starts: NDArray[np.int64],
 
 
 @njit(cache=True, fastmath={"contract"})
+def _four_chains_lanes(f: NDArray[np.float64], f4: NDArray[np.float64], b4: NDArray[np.float64],
+                       starts: NDArray[np.int64], lengths: NDArray[np.int64],
+                       b: NDArray[np.float64]) -> None:
+    """:func:`_four_chains_unit` with the four chains in the lanes of one SIMD register.
+
+    ``f4`` is ``f``'s rows of the parts' common length interleaved chain-fastest
+    (``LinearOperator.chain_lanes``), so the four chains' factor entries of a row are one 4-wide
+    load, and ``b4`` (``chain_lanes_work``) holds the forward sweep's result interleaved the same
+    way: the forward sweep gathers b's four rows into a vector and stores the result
+    contiguously, the backward sweep loads it and scatters its result back to b. Per four rows:
+    one vector multiply and five multiply-adds instead of 20 scalar ones, and the rolling five
+    results stay in five vector registers. The first rows, the longer parts' extra rows and the
+    backward sweep's last rows are the scalar rows of :func:`_four_chains_unit`; every lane
+    computes the same expression in the same order, so the result is bit-identical.
+    """
+    m = lengths.min()
+    s0, s1, s2, s3 = uint64(starts[0]), uint64(starts[1]), uint64(starts[2]), uint64(starts[3])
+    w = uint64(4)  # lanes: b4 row stride
+    rw = uint64(24)  # f4 row stride (kd + 1 = 6 entries of four lanes)
+    for j in range(4):  # forward: the first rows (fewer than five earlier terms), scalar
+        for t in range(1, 5):
+            r = starts[j] + t
+            s = b[r]
+            for k in range(t, 0, -1):
+                s -= f[r - k, k] * b[r - k]
+            b[r] = s
+    p5 = gather4(b, s0, s1, s2, s3)
+    p4 = gather4(b, s0 + 1, s1 + 1, s2 + 1, s3 + 1)
+    p3 = gather4(b, s0 + 2, s1 + 2, s2 + 2, s3 + 2)
+    p2 = gather4(b, s0 + 3, s1 + 3, s2 + 3, s3 + 3)
+    p1 = gather4(b, s0 + 4, s1 + 4, s2 + 4, s3 + 4)
+    store4(b4, 0, p5)
+    store4(b4, 4, p4)
+    store4(b4, 8, p3)
+    store4(b4, 12, p2)
+    store4(b4, 16, p1)
+    for row in range(5, m):  # y[t] = b[t] - sum_k f4[t - k, k] y[t - k]
+        t = uint64(row)
+        i = t * rw  # f4[t - k, k, 0] is at i - k * rw + k * w
+        x = row_forward(gather4(b, s0 + t, s1 + t, s2 + t, s3 + t),
+                        load4(f4, i - uint64(100)), p5, load4(f4, i - uint64(80)), p4,
+                        load4(f4, i - uint64(60)), p3, load4(f4, i - uint64(40)), p2,
+                        load4(f4, i - uint64(20)), p1)
+        store4(b4, t * w, x)
+        p5, p4, p3, p2, p1 = p4, p3, p2, p1, x
+    for t in range(m - 5, m):  # the rows the scalar rows below read
+        for c in range(4):
+            b[starts[c] + t] = b4[t, c]
+    for j in range(4):
+        for t in range(m, lengths[j]):
+            r = starts[j] + t
+            s = b[r]
+            for k in range(5, 0, -1):
+                s -= f[r - k, k] * b[r - k]
+            b[r] = s
+    # backward: the longer parts' extra rows and the last five of the common length, scalar
+    for j in range(4):
+        last = starts[j] + lengths[j] - 1
+        for t in range(5 + lengths[j] - m):
+            r = last - t
+            s = b[r] * f[r, 0]
+            for k in range(min(5, t), 0, -1):
+                s -= f[r, k] * b[r + k]
+            b[r] = s
+    e = uint64(m - 6)
+    p1 = gather4(b, s0 + e + 1, s1 + e + 1, s2 + e + 1, s3 + e + 1)
+    p2 = gather4(b, s0 + e + 2, s1 + e + 2, s2 + e + 2, s3 + e + 2)
+    p3 = gather4(b, s0 + e + 3, s1 + e + 3, s2 + e + 3, s3 + e + 3)
+    p4 = gather4(b, s0 + e + 4, s1 + e + 4, s2 + e + 4, s3 + e + 4)
+    p5 = gather4(b, s0 + e + 5, s1 + e + 5, s2 + e + 5, s3 + e + 5)
+    for u in range(m - 5):  # x[t] = y[t] f4[t, 0] - sum_k f4[t, k] x[t + k]
+        t = e - uint64(u)
+        i = t * rw
+        x = row_backward(load4(b4, t * w), load4(f4, i), load4(f4, i + uint64(20)), p5,
+                         load4(f4, i + uint64(16)), p4, load4(f4, i + uint64(12)), p3,
+                         load4(f4, i + uint64(8)), p2, load4(f4, i + uint64(4)), p1)
+        scatter4(b, s0 + t, s1 + t, s2 + t, s3 + t, x)
+        p5, p4, p3, p2, p1 = p4, p3, p2, p1, x
+
+
+@njit(cache=True, fastmath={"contract"})
 def _four_chains_any_kd(fwd: NDArray[np.float64], bwd: NDArray[np.float64],
                         inv: NDArray[np.float64], starts: NDArray[np.int64],
                         lengths: NDArray[np.int64], b: NDArray[np.float64]) -> None:
@@ -831,13 +941,25 @@ def _partitioned_solve(op: LinearOperator, b: NDArray[np.float64]) -> None:
     """b = S⁻¹ b by the partitioned factor (see :mod:`pantocat.fem.partitioned`)."""
     starts, lengths = op.part_start, op.part_length
     kd = op.coupling_left.shape[1]
-    if op.chain_factor.shape[0] > 0:
+    if op.chain_lanes.shape[0] > 0:
+        _four_chains_lanes(op.chain_factor, op.chain_lanes, op.chain_lanes_work, starts,
+                           lengths, b)
+    elif op.chain_factor.shape[0] > 0:
         _four_chains_unit(op.chain_factor, starts, lengths, b)
     elif kd == 5:
         _four_chains(op.chain_forward, op.chain_backward, op.chain_inv_diag, starts, lengths, b)
     else:
         _four_chains_any_kd(op.chain_forward, op.chain_backward, op.chain_inv_diag, starts,
                             lengths, b)
+    _separators_and_spikes(op, b)
+
+
+@njit(cache=True)
+def _separators_and_spikes(op: LinearOperator, b: NDArray[np.float64]) -> None:
+    """The rest of :func:`_partitioned_solve` after the parts' sweeps: the separator rows
+    x_s = (S_ss - Σ E_jᵀ A_j⁻¹ E_j)⁻¹ (r_s - Σ E_jᵀ y_j), then x_j = y_j - W_j x_s."""
+    starts, lengths = op.part_start, op.part_length
+    kd = op.coupling_left.shape[1]
     n_sep = starts.size - 1
     g = op.separator_work
     for j in range(n_sep):
