@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.linalg
+from numba import njit
 from numpy.typing import NDArray
 
 from pantocat.dynamics import _kernels as kernels
@@ -141,10 +142,11 @@ def test_simd_lanes_solve_is_bit_identical_to_the_scalar_lockstep(
     assert np.max(np.abs(x - expected)) <= RTOL * np.max(np.abs(expected))
 
 
-@pytest.mark.parametrize("extra", [0, 1, 2, 3, 7])
+@pytest.mark.parametrize("extra", [0, 1, 2, 3])
 def test_simd_lanes_with_unequal_parts(extra: int) -> None:
     # n = 4 * 300 + 3 * 5 + extra rows: the last part is longer by ``extra`` rows (swept
-    # outside the lanes); bit-identical to the scalar lockstep, LAPACK to round-off
+    # outside the lanes; the parts' lengths differ by at most 3); bit-identical to the
+    # scalar lockstep, LAPACK to round-off
     rng = np.random.default_rng(extra)
     lower = _diagonally_dominant_band(rng, 4 * 300 + 15 + extra)
     factor = scipy.linalg.cholesky_banded(lower, lower=True)
@@ -160,17 +162,19 @@ def test_simd_lanes_with_unequal_parts(extra: int) -> None:
     assert np.max(np.abs(x - expected)) <= RTOL * np.max(np.abs(expected))
 
 
+@pytest.mark.slow  # ~3 s: a fresh compilation
 def test_simd_lanes_compile_to_packed_multiply_adds() -> None:
     flags = Path("/proc/cpuinfo").read_text(encoding="utf-8") if Path("/proc/cpuinfo").exists() \
         else ""
     if not (" avx2" in flags and " fma" in flags):
         pytest.skip("needs an x86 CPU with AVX2 and FMA")
-    kernel = kernels._four_chains_lanes
-    if not kernel.signatures:  # compiled by the tests above when they ran first
-        lower = _diagonally_dominant_band(np.random.default_rng(0), 1300)
-        op = kernels.linear_operator(scipy.linalg.cholesky_banded(lower, lower=True), lower,
-                                     np.zeros(13), lower)
-        kernels.cholesky_solve_inplace(op, np.ones(lower.shape[1]))
+    # a fresh, uncached compilation of the kernel's source (cached code cannot be inspected)
+    kernel = njit(fastmath={"contract"})(kernels._four_chains_lanes.py_func)
+    lower = _diagonally_dominant_band(np.random.default_rng(0), 1300)
+    op = kernels.linear_operator(scipy.linalg.cholesky_banded(lower, lower=True), lower,
+                                 np.zeros(13), lower)
+    kernel(op.chain_factor, op.chain_lanes, op.chain_lanes_work, op.part_start, op.part_length,
+           np.ones(lower.shape[1]))
     asm = kernel.inspect_asm(kernel.signatures[0])
     # forward and backward rows: five multiply-adds each on four lanes in a ymm register
     assert len(re.findall(r"vf(n)?m(add|sub)\d*pd\s[^\n]*ymm", asm)) >= 10
