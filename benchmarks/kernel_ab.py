@@ -21,19 +21,22 @@ step of each. The variants:
   register (``_four_chains_lanes``, the default) against the scalar lockstep
   (``linear_operator(..., lanes=False)``), the whole step and its contact force compared bit
   for bit; ``--profile`` adds the solve alone with each, with the gather and scatter of b as
-  standalone passes (:func:`_lanes_standalone`) and those passes alone;
+  standalone passes (:func:`_lanes_standalone`) and those passes alone; ``--realtime`` the
+  realtime factor of the EN 50318 run at 300 km/h, default (trimmed) and full model, with
+  each (``domain_trim.py --realtime``'s measure: the stepping's thread CPU time);
 - stages: ``run_steps`` written as inlined stage functions (issue 14) against the frozen copy of
   the single 371-line loop it replaced (``_run_steps_before.py``), on the EN 50318 case and on
   the two-pantograph case (two contact points); with ``--calls`` also the stages compiled as
   plain ``@njit`` functions called from the loop instead of inlined.
 
 Run: ``python benchmarks/kernel_ab.py [--calls] [--stages] [--traffic] [--lanes] [--profile]
-[--block N] [--rounds N] [--steps N]``
+[--realtime] [--block N] [--rounds N] [--steps N]``
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import inspect
 import statistics
 import sys
@@ -48,13 +51,16 @@ from numba import njit, uint64
 from numpy.typing import NDArray
 
 from pantocat.dynamics import _kernels as kernels
-from pantocat.dynamics._lanes import load4, row_backward, row_forward, store4
+from pantocat.dynamics._lanes import gather4, load4, row_backward, row_forward, scatter4, store4
 from pantocat.dynamics.simulate import PreparedRun, _initial_state, _recorder, _workspace, prepare
+from pantocat.fem.partitioned import partition
 from pantocat.io.case_file import load_case
+from pantocat.model.case import replace
 from pantocat.system.shared import prepare_shared
 
 sys.path.insert(0, str(Path(__file__).parent))
 import _run_steps_before as before  # the benchmark's own frozen copy, beside it
+import domain_trim  # beside it: the realtime factor's measure
 
 STEPS = 1000
 ROUNDS = 15
@@ -420,6 +426,8 @@ def lane_variants(prepared: PreparedRun) -> dict[str, Variant]:
         "scalar lockstep (lanes=False)": operator_variant(
             prepared, storage_operator(prepared, True, True, lanes=False)),
         "default": operator_variant(prepared, prepared.operator),
+        "eight chains in two vectors (not adopted)": Variant(
+            run_steps_eight(), eight_chain_operator(prepared), prepared.line, prepared.droppers),
     }
 
 
@@ -535,6 +543,151 @@ def _repeat_solve_standalone(op: kernels.LinearOperator, source: Any, b: Any, re
         _solve_standalone(op, b)
 
 
+# ---- eight chains: two vectors of lanes (measured, not adopted) -------------------------------
+
+@njit(fastmath={"contract"})
+def _eight_chains_lanes(f: Any, f8: Any, b8: Any, starts: Any, lengths: Any, b: Any) -> None:
+    """``kernels._four_chains_lanes`` for eight parts in two vectors of four lanes (chains 0-3
+    and 4-7), swept in one loop so that the two vectors' dependency chains overlap; f8[t, k, c]
+    and b8[t, c] interleaved chain-fastest over the eight chains."""
+    m = lengths.min()
+    st = np.empty(8, dtype=np.uint64)
+    for c in range(8):
+        st[c] = starts[c]
+    a0, a1, a2, a3, c4, c5, c6, c7 = st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7]
+    w, rw = uint64(8), uint64(48)
+    for j in range(8):
+        for t in range(1, 5):
+            r = starts[j] + t
+            s = b[r]
+            for k in range(t, 0, -1):
+                s -= f[r - k, k] * b[r - k]
+            b[r] = s
+    for t in range(5):
+        for c in range(8):
+            b8[t, c] = b[starts[c] + t]
+    p5, p4, p3, p2, p1 = load4(b8, 0), load4(b8, 8), load4(b8, 16), load4(b8, 24), load4(b8, 32)
+    q5, q4, q3, q2, q1 = load4(b8, 4), load4(b8, 12), load4(b8, 20), load4(b8, 28), load4(b8, 36)
+    for row in range(5, m):
+        t = uint64(row)
+        i = t * rw  # f8[t - k, k, 0] is at i - k * rw + k * w
+        x = row_forward(gather4(b, a0 + t, a1 + t, a2 + t, a3 + t),
+                        load4(f8, i - uint64(200)), p5, load4(f8, i - uint64(160)), p4,
+                        load4(f8, i - uint64(120)), p3, load4(f8, i - uint64(80)), p2,
+                        load4(f8, i - uint64(40)), p1)
+        y = row_forward(gather4(b, c4 + t, c5 + t, c6 + t, c7 + t),
+                        load4(f8, i - uint64(196)), q5, load4(f8, i - uint64(156)), q4,
+                        load4(f8, i - uint64(116)), q3, load4(f8, i - uint64(76)), q2,
+                        load4(f8, i - uint64(36)), q1)
+        store4(b8, t * w, x)
+        store4(b8, t * w + uint64(4), y)
+        p5, p4, p3, p2, p1 = p4, p3, p2, p1, x
+        q5, q4, q3, q2, q1 = q4, q3, q2, q1, y
+    for t in range(m - 5, m):
+        for c in range(8):
+            b[starts[c] + t] = b8[t, c]
+    for j in range(8):
+        for t in range(m, lengths[j]):
+            r = starts[j] + t
+            s = b[r]
+            for k in range(5, 0, -1):
+                s -= f[r - k, k] * b[r - k]
+            b[r] = s
+    for j in range(8):
+        last = starts[j] + lengths[j] - 1
+        for t in range(5 + lengths[j] - m):
+            r = last - t
+            s = b[r] * f[r, 0]
+            for k in range(min(5, t), 0, -1):
+                s -= f[r, k] * b[r + k]
+            b[r] = s
+    for t in range(m - 5, m):
+        for c in range(8):
+            b8[t, c] = b[starts[c] + t]
+    e = uint64(m - 6)
+    p1, p2, p3, p4, p5 = (load4(b8, (e + 1) * w), load4(b8, (e + 2) * w), load4(b8, (e + 3) * w),
+                          load4(b8, (e + 4) * w), load4(b8, (e + 5) * w))
+    v = uint64(4)
+    q1, q2, q3, q4, q5 = (load4(b8, (e + 1) * w + v), load4(b8, (e + 2) * w + v),
+                          load4(b8, (e + 3) * w + v), load4(b8, (e + 4) * w + v),
+                          load4(b8, (e + 5) * w + v))
+    for u in range(m - 5):
+        t = e - uint64(u)
+        i = t * rw
+        x = row_backward(load4(b8, t * w), load4(f8, i), load4(f8, i + uint64(40)), p5,
+                         load4(f8, i + uint64(32)), p4, load4(f8, i + uint64(24)), p3,
+                         load4(f8, i + uint64(16)), p2, load4(f8, i + uint64(8)), p1)
+        y = row_backward(load4(b8, t * w + v), load4(f8, i + v), load4(f8, i + uint64(44)), q5,
+                         load4(f8, i + uint64(36)), q4, load4(f8, i + uint64(28)), q3,
+                         load4(f8, i + uint64(20)), q2, load4(f8, i + uint64(12)), q1)
+        scatter4(b, a0 + t, a1 + t, a2 + t, a3 + t, x)
+        scatter4(b, c4 + t, c5 + t, c6 + t, c7 + t, y)
+        p5, p4, p3, p2, p1 = p4, p3, p2, p1, x
+        q5, q4, q3, q2, q1 = q4, q3, q2, q1, y
+
+
+@njit
+def _solve_eight(op: kernels.LinearOperator, b: Any) -> None:
+    """The partitioned solve with eight parts (``eight_chain_operator``)."""
+    _eight_chains_lanes(op.chain_factor, op.chain_lanes, op.chain_lanes_work, op.part_start,
+                        op.part_length, b)
+    kernels._separators_and_spikes(op, b)
+
+
+@njit
+def _repeat_solve_eight(op: kernels.LinearOperator, source: Any, b: Any, reps: int) -> None:
+    for _ in range(reps):
+        b[:] = source
+        _solve_eight(op, b)
+
+
+def eight_chain_operator(prepared: PreparedRun) -> kernels.LinearOperator:
+    """The default operator with its partition redone in eight parts (CHAINS = 8): the parts'
+    one-array factor, its interleaved copy over eight lanes, separators and spikes."""
+    shared = prepare_shared(prepared.case)
+    parts = partition(shared.effective_matrix, n_parts=8)
+    if parts is None:
+        raise RuntimeError("matrix too small for eight parts")
+    op = prepared.operator
+    kd = parts.coupling_left.shape[1]
+    fact = kernels._unit_factor(parts.factor_lower)
+    m = int(parts.part_length.min())
+    f8 = np.empty((m, kd + 1, 8))
+    for c in range(8):
+        f8[:, :, c] = fact[parts.part_start[c]:parts.part_start[c] + m]
+    meta = np.zeros((8, 4), dtype=np.int64)
+    chunks, offset = [], 0
+    for j in range(8):
+        for side, spike in ((0, parts.spike_left[j]), (2, parts.spike_right[j])):
+            meta[j, side], meta[j, side + 1] = offset, spike.shape[0]
+            chunks.append(spike.ravel())
+            offset += spike.size
+    return op._replace(part_start=parts.part_start.astype(np.int64),
+                       part_length=parts.part_length.astype(np.int64),
+                       coupling_left=parts.coupling_left, coupling_right=parts.coupling_right,
+                       separator_inverse=parts.separator_inverse,
+                       separator_work=np.zeros(parts.separator_inverse.shape[0]),
+                       spike_meta=meta, spike_values=np.concatenate(chunks), chain_factor=fact,
+                       chain_lanes=f8, chain_lanes_work=np.zeros((m, 8)))
+
+
+def run_steps_eight() -> Callable[..., None]:
+    """``run_steps`` with the solve of the predictor on eight parts (:func:`_solve_eight`),
+    built from the kernel's source like :func:`run_steps_fused`."""
+    names: dict[str, Any] = dict(vars(kernels))
+    names.update(_solve_eight=_solve_eight)
+    predictor = _edit(_source(kernels._linear_predictor), "cholesky_solve_inplace(op, rhs)",
+                      "_solve_eight(op, rhs)")
+    predictor = _edit(predictor, "def _linear_predictor(", "def _linear_predictor_eight(")
+    loop = _edit(_source(kernels.run_steps), "_linear_predictor(", "_linear_predictor_eight(")
+    loop = _edit(loop, "def run_steps(", "def run_steps_eight(")
+    for text, inline in ((predictor, True), (loop, False)):
+        exec(compile(text, "<kernel_ab eight>", "exec"), names)
+        name = text[text.index("def ") + 4:text.index("(")]
+        names[name] = njit(inline="always")(names[name]) if inline else njit(names[name])
+    return names["run_steps_eight"]  # type: ignore[no-any-return]
+
+
 @njit
 def _repeat_gather_scatter(op: kernels.LinearOperator, b: Any, b4: Any, reps: int) -> None:
     starts, m = op.part_start, op.part_length.min()
@@ -570,6 +723,7 @@ def profile(prepared: PreparedRun, rounds: int, reps: int = 1000) -> str:
     after = storage_operator(prepared, True, True)  # scalar lockstep
     lanes = prepared.operator  # the default: SIMD lanes
     work = np.zeros((lanes.chain_lanes.shape[0], 4))
+    eight = eight_chain_operator(prepared)
 
     def nbytes(*arrays: Any) -> int:
         return sum(int(np.asarray(a).nbytes) for a in arrays)
@@ -589,6 +743,9 @@ def profile(prepared: PreparedRun, rounds: int, reps: int = 1000) -> str:
         "b = r; S⁻¹ b, SIMD lanes, standalone gather/scatter": (
             lambda: _repeat_solve_standalone(lanes, x, out, reps),
             nbytes(lanes.chain_lanes) + 12 * nbytes(x)),
+        "b = r; S⁻¹ b, eight chains in two vectors": (
+            lambda: _repeat_solve_eight(eight, x, out, reps), nbytes(eight.chain_lanes)
+            + 8 * nbytes(x)),
         "gather b → b4 and scatter back alone": (
             lambda: _repeat_gather_scatter(lanes, x, work, reps), 4 * nbytes(x)),
         "update u, v, a, z": (lambda: _repeat_update(*vecs, reps), 8 * nbytes(x)),
@@ -608,9 +765,43 @@ def profile(prepared: PreparedRun, rounds: int, reps: int = 1000) -> str:
                       "| MB streamed | GB/s at best |", "| --- | --- | --- | --- | --- |", *lines])
 
 
+def realtime(rounds: int, speed_kmh: float = 300.0) -> str:
+    """Realtime factor (the full pass's simulated time over the stepping's thread CPU time)
+    of EN 50318 at ``speed_kmh``, trimmed (the default) and full model, SIMD lanes against the
+    scalar lockstep, interleaved in one process."""
+    case = replace(load_case("en50318-2002"), {"run.speed_kmh": speed_kmh})
+    report = domain_trim.trimmed_domain(case)
+    models = {f"trimmed ({report.spans_kept} spans, default)": prepare(
+        domain_trim.trim_case(case, report)), "full (20 spans)": prepare(case)}
+    runs: dict[str, PreparedRun] = {}
+    for name, prepared in models.items():
+        scalar = storage_operator(prepared, True, True, lanes=False)
+        runs[f"{name}, scalar lockstep"] = dataclasses.replace(prepared, operator=scalar)
+        runs[f"{name}, SIMD lanes"] = prepared
+    pass_s = (case.run.end_position - case.run.start_position) / case.run.speed
+    times: dict[str, list[float]] = {name: [] for name in runs}
+    for prepared in runs.values():
+        domain_trim._stepping_cpu_s(prepared)  # warm-up
+    for _ in range(rounds):
+        for name, prepared in runs.items():
+            times[name].append(domain_trim._stepping_cpu_s(prepared))
+    lines = [f"| EN 50318 at {speed_kmh:g} km/h, pass {pass_s:.2f} s | steps | µs/step (CPU "
+             "best) | CPU [s] best / median | realtime factor best / median |",
+             "| --- | --- | --- | --- | --- |"]
+    for name, prepared in runs.items():
+        best, median = min(times[name]), statistics.median(times[name])
+        lines.append(f"| {name} | {prepared.n_steps} | {best / prepared.n_steps * 1e6:.0f} | "
+                     f"{best:.2f} / {median:.2f} | {pass_s / best:.2f} / {pass_s / median:.2f} |")
+    return "\n".join(lines)
+
+
 def main(calls: bool = False, only_stages: bool = False, rounds: int = ROUNDS,
          steps: int = STEPS, traffic: bool = False, profiling: bool = False,
-         lanes: bool = False) -> str:
+         lanes: bool = False, realtime_factor: bool = False) -> str:
+    if realtime_factor:
+        text = realtime(rounds)
+        print(text)
+        return text
     prepared = prepare(load_case("en50318-2002"))
     tables = []
     focused = traffic or profiling or lanes
@@ -666,6 +857,8 @@ if __name__ == "__main__":
                         help="only the memory-traffic variants (issue 18; with --profile: both)")
     parser.add_argument("--lanes", action="store_true",
                         help="only the SIMD lanes against the scalar lockstep (issue 18)")
+    parser.add_argument("--realtime", action="store_true",
+                        help="only the realtime factor with the SIMD lanes and without")
     parser.add_argument("--profile", action="store_true",
                         help="only the stages timed alone, with their bytes")
     parser.add_argument("--block", type=int, default=FUSED_BLOCK,
@@ -675,4 +868,4 @@ if __name__ == "__main__":
     args = parser.parse_args()
     FUSED_BLOCK = args.block  # read when the fused kernels compile, on their first call
     main(args.calls, args.stages, args.rounds, args.steps, args.traffic, args.profile,
-         args.lanes)
+         args.lanes, args.realtime)
