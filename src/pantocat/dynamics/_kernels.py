@@ -845,13 +845,13 @@ def _four_chains_lanes(f: NDArray[np.float64], f4: NDArray[np.float64], b4: NDAr
     store4(b4, 12, p2)
     store4(b4, 16, p1)
     for row in range(5, m):  # y[t] = b[t] - sum_k f4[t - k, k] y[t - k]
-        t = uint64(row)
-        i = t * rw  # f4[t - k, k, 0] is at i - k * rw + k * w
-        x = row_forward(gather4(b, s0 + t, s1 + t, s2 + t, s3 + t),
+        q = uint64(row)
+        i = q * rw  # f4[q - k, k, 0] is at i - k * rw + k * w
+        x = row_forward(gather4(b, s0 + q, s1 + q, s2 + q, s3 + q),
                         load4(f4, i - uint64(100)), p5, load4(f4, i - uint64(80)), p4,
                         load4(f4, i - uint64(60)), p3, load4(f4, i - uint64(40)), p2,
                         load4(f4, i - uint64(20)), p1)
-        store4(b4, t * w, x)
+        store4(b4, q * w, x)
         p5, p4, p3, p2, p1 = p4, p3, p2, p1, x
     for t in range(m - 5, m):  # the rows the scalar rows below read
         for c in range(4):
@@ -879,12 +879,12 @@ def _four_chains_lanes(f: NDArray[np.float64], f4: NDArray[np.float64], b4: NDAr
     p4 = gather4(b, s0 + e + 4, s1 + e + 4, s2 + e + 4, s3 + e + 4)
     p5 = gather4(b, s0 + e + 5, s1 + e + 5, s2 + e + 5, s3 + e + 5)
     for u in range(m - 5):  # x[t] = y[t] f4[t, 0] - sum_k f4[t, k] x[t + k]
-        t = e - uint64(u)
-        i = t * rw
-        x = row_backward(load4(b4, t * w), load4(f4, i), load4(f4, i + uint64(20)), p5,
+        q = e - uint64(u)
+        i = q * rw
+        x = row_backward(load4(b4, q * w), load4(f4, i), load4(f4, i + uint64(20)), p5,
                          load4(f4, i + uint64(16)), p4, load4(f4, i + uint64(12)), p3,
                          load4(f4, i + uint64(8)), p2, load4(f4, i + uint64(4)), p1)
-        scatter4(b, s0 + t, s1 + t, s2 + t, s3 + t, x)
+        scatter4(b, s0 + q, s1 + q, s2 + q, s3 + q, x)
         p5, p4, p3, p2, p1 = p4, p3, p2, p1, x
 
 

@@ -59,7 +59,7 @@ def _lane(k: int) -> ir.Constant:
 
 
 @intrinsic
-def load4(typingctx: Any, a: Any, i: Any) -> Any:
+def _load4(typingctx: Any, a: Any, i: Any) -> Any:
     """``a.flat[i:i + 4]`` as one vector."""
     if not (_c_float64(a) and _integers(i)):
         return None
@@ -72,7 +72,7 @@ def load4(typingctx: Any, a: Any, i: Any) -> Any:
 
 
 @intrinsic
-def store4(typingctx: Any, a: Any, i: Any, v: Any) -> Any:
+def _store4(typingctx: Any, a: Any, i: Any, v: Any) -> Any:
     """``a.flat[i:i + 4] = v``."""
     if not (_c_float64(a) and _integers(i) and v == lanes4):
         return None
@@ -86,7 +86,7 @@ def store4(typingctx: Any, a: Any, i: Any, v: Any) -> Any:
 
 
 @intrinsic
-def gather4(typingctx: Any, a: Any, i0: Any, i1: Any, i2: Any, i3: Any) -> Any:
+def _gather4(typingctx: Any, a: Any, i0: Any, i1: Any, i2: Any, i3: Any) -> Any:
     """``(a.flat[i0], a.flat[i1], a.flat[i2], a.flat[i3])`` as one vector."""
     if not (_c_float64(a) and _integers(i0, i1, i2, i3)):
         return None
@@ -103,7 +103,7 @@ def gather4(typingctx: Any, a: Any, i0: Any, i1: Any, i2: Any, i3: Any) -> Any:
 
 
 @intrinsic
-def scatter4(typingctx: Any, a: Any, i0: Any, i1: Any, i2: Any, i3: Any, v: Any) -> Any:
+def _scatter4(typingctx: Any, a: Any, i0: Any, i1: Any, i2: Any, i3: Any, v: Any) -> Any:
     """``a.flat[i0], a.flat[i1], a.flat[i2], a.flat[i3] = v``."""
     if not (_c_float64(a) and _integers(i0, i1, i2, i3) and v == lanes4):
         return None
@@ -131,7 +131,7 @@ def _row(builder: Any, head: Any, terms: Any) -> Any:
 
 
 @intrinsic
-def row_forward(typingctx: Any, b: Any, f5: Any, p5: Any, f4: Any, p4: Any, f3: Any, p3: Any,
+def _row_forward(typingctx: Any, b: Any, f5: Any, p5: Any, f4: Any, p4: Any, f3: Any, p3: Any,
                 f2: Any, p2: Any, f1: Any, p1: Any) -> Any:
     """``(b - f5 p5 - f4 p4) - (f3 p3 + f2 p2) - f1 p1`` lane by lane."""
     args = (b, f5, p5, f4, p4, f3, p3, f2, p2, f1, p1)
@@ -145,7 +145,7 @@ def row_forward(typingctx: Any, b: Any, f5: Any, p5: Any, f4: Any, p4: Any, f3: 
 
 
 @intrinsic
-def row_backward(typingctx: Any, b: Any, d: Any, f5: Any, p5: Any, f4: Any, p4: Any, f3: Any,
+def _row_backward(typingctx: Any, b: Any, d: Any, f5: Any, p5: Any, f4: Any, p4: Any, f3: Any,
                  p3: Any, f2: Any, p2: Any, f1: Any, p1: Any) -> Any:
     """``(b d - f5 p5 - f4 p4) - (f3 p3 + f2 p2) - f1 p1`` lane by lane."""
     args = (b, d, f5, p5, f4, p4, f3, p3, f2, p2, f1, p1)
@@ -158,5 +158,14 @@ def row_backward(typingctx: Any, b: Any, d: Any, f5: Any, p5: Any, f4: Any, p4: 
 
     return lanes4(*args), codegen
 
+
+# the intrinsics as the kernels call them (typingctx is Numba's): typed Any for mypy, which
+# would otherwise read the typing functions' signatures
+load4: Any = _load4
+store4: Any = _store4
+gather4: Any = _gather4
+scatter4: Any = _scatter4
+row_forward: Any = _row_forward
+row_backward: Any = _row_backward
 
 __all__ = ["gather4", "lanes4", "load4", "row_backward", "row_forward", "scatter4", "store4"]
