@@ -23,14 +23,16 @@ step of each. The variants:
   for bit; ``--profile`` adds the solve alone with each, with the gather and scatter of b as
   standalone passes (:func:`_lanes_standalone`) and those passes alone; ``--realtime`` the
   realtime factor of the EN 50318 run at 300 km/h, default (trimmed) and full model, with
-  each (``domain_trim.py --realtime``'s measure: the stepping's thread CPU time);
+  each (``domain_trim.py --realtime``'s measure: the stepping's thread CPU time); ``--sizes``
+  the chains' sweeps alone per lockstep row on random bands of growing part length (the
+  factor from inside L2 to L3: is the sweep bound by memory or in the core?);
 - stages: ``run_steps`` written as inlined stage functions (issue 14) against the frozen copy of
   the single 371-line loop it replaced (``_run_steps_before.py``), on the EN 50318 case and on
   the two-pantograph case (two contact points); with ``--calls`` also the stages compiled as
   plain ``@njit`` functions called from the loop instead of inlined.
 
 Run: ``python benchmarks/kernel_ab.py [--calls] [--stages] [--traffic] [--lanes] [--profile]
-[--realtime] [--block N] [--rounds N] [--steps N]``
+[--realtime] [--sizes] [--block N] [--rounds N] [--steps N]``
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 from numba import njit, uint64
 from numpy.typing import NDArray
 
@@ -795,11 +798,54 @@ def realtime(rounds: int, speed_kmh: float = 300.0) -> str:
     return "\n".join(lines)
 
 
+@njit
+def _repeat_chains(op: kernels.LinearOperator, source: Any, b: Any, reps: int,
+                   lanes: bool) -> None:
+    for _ in range(reps):
+        b[:] = source
+        if lanes:
+            kernels._four_chains_lanes(op.chain_factor, op.chain_lanes, op.chain_lanes_work,
+                                       op.part_start, op.part_length, b)
+        else:
+            kernels._four_chains_unit(op.chain_factor, op.part_start, op.part_length, b)
+
+
+def lane_sizes(rounds: int, lengths: tuple[int, ...] = (500, 2000, 4796, 10000)) -> str:
+    """Thread CPU time [ns] per lockstep row (four rows, one of each chain; forward and
+    backward counted apart) of the chains' sweeps alone, SIMD lanes and scalar lockstep, on
+    random diagonally dominant kd = 5 bands of four parts of ``lengths`` rows."""
+    rng = np.random.default_rng(0)
+    lines = ["| part length m | interleaved factor [kB] | lanes: ns per row of four (best) "
+             "| scalar lockstep | ratio |", "| --- | --- | --- | --- | --- |"]
+    for m in lengths:
+        n = 4 * m + 15
+        lower = rng.uniform(-1.0, 1.0, size=(6, n))
+        for k in range(6):
+            lower[k, n - k:] = 0.0
+        lower[0] = 10.0 + rng.uniform(0.5, 1.0, size=n)  # diagonally dominant: SPD
+        factor = scipy.linalg.cholesky_banded(lower, lower=True)
+        op = kernels.linear_operator(factor, lower, np.zeros(13), lower)
+        b = rng.normal(size=n)
+        reps = max(20, 400000 // m)
+        _repeat_chains(op, b, b.copy(), 1, True)  # compile
+        times: dict[str, list[float]] = {"lanes": [], "scalar": []}
+        for _ in range(rounds):  # interleaved
+            for name, values in times.items():
+                x = b.copy()
+                start = time.thread_time()
+                _repeat_chains(op, b, x, reps, name == "lanes")
+                values.append((time.thread_time() - start) / reps / (2 * m) * 1e9)
+        best = {name: min(values) for name, values in times.items()}
+        lines.append(f"| {m} | {op.chain_lanes.nbytes / 1e3:.0f} | {best['lanes']:.2f} | "
+                     f"{best['scalar']:.2f} | {best['scalar'] / best['lanes']:.2f} |")
+    return "\n".join(lines)
+
+
 def main(calls: bool = False, only_stages: bool = False, rounds: int = ROUNDS,
          steps: int = STEPS, traffic: bool = False, profiling: bool = False,
-         lanes: bool = False, realtime_factor: bool = False) -> str:
-    if realtime_factor:
-        text = realtime(rounds)
+         lanes: bool = False, realtime_factor: bool = False, sizes: bool = False) -> str:
+    if realtime_factor or sizes:
+        text = realtime(rounds) if realtime_factor else lane_sizes(rounds)
         print(text)
         return text
     prepared = prepare(load_case("en50318-2002"))
@@ -859,6 +905,8 @@ if __name__ == "__main__":
                         help="only the SIMD lanes against the scalar lockstep (issue 18)")
     parser.add_argument("--realtime", action="store_true",
                         help="only the realtime factor with the SIMD lanes and without")
+    parser.add_argument("--sizes", action="store_true",
+                        help="only the chains' sweeps per row for growing part lengths")
     parser.add_argument("--profile", action="store_true",
                         help="only the stages timed alone, with their bytes")
     parser.add_argument("--block", type=int, default=FUSED_BLOCK,
@@ -868,4 +916,4 @@ if __name__ == "__main__":
     args = parser.parse_args()
     FUSED_BLOCK = args.block  # read when the fused kernels compile, on their first call
     main(args.calls, args.stages, args.rounds, args.steps, args.traffic, args.profile,
-         args.lanes, args.realtime)
+         args.lanes, args.realtime, args.sizes)
