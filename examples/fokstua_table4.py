@@ -22,7 +22,9 @@ The same analyses from the command line:
 from __future__ import annotations
 
 import argparse
+import os
 import tomllib
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -48,18 +50,26 @@ def reference() -> list[dict[str, Any]]:
         return list(tomllib.load(handle)["analysis"])
 
 
-def run_analyses() -> list[dict[str, Any]]:
-    """For each analysis of Table 4: its reference row and pantocat's estimate statistics."""
-    base = load_case("fokstua-s20c1")
-    rows = []
-    for analysis in reference():
-        pantograph = Pantograph.model_validate(get(analysis["pantograph"], "pantograph").data)
-        case = replace(base, **{"run.speed_kmh": analysis["speed_kmh"],
-                                "pantograph": pantograph.model_dump()})
-        result = simulate(case)
-        rows.append({"analysis": analysis, "estimates": estimate_statistics(result, case),
-                     "wall_s": float(result.attrs["wall_s"])})
-    return rows
+def analyse(analysis: dict[str, Any]) -> dict[str, Any]:
+    """One analysis of Table 4: its reference row and pantocat's estimate statistics."""
+    pantograph = Pantograph.model_validate(get(analysis["pantograph"], "pantograph").data)
+    case = replace(load_case("fokstua-s20c1"), **{"run.speed_kmh": analysis["speed_kmh"],
+                                                 "pantograph": pantograph.model_dump()})
+    result = simulate(case)
+    return {"analysis": analysis, "estimates": estimate_statistics(result, case),
+            "wall_s": float(result.attrs["wall_s"])}
+
+
+def run_analyses(workers: int | None = None) -> list[dict[str, Any]]:
+    """Every analysis of Table 4 (:func:`analyse`), on ``workers`` processes (default: one per
+    core, at most four); the runs are independent and deterministic, so the rows are the same
+    on any number of processes."""
+    analyses = reference()
+    workers = min(len(analyses), os.cpu_count() or 1) if workers is None else workers
+    if workers <= 1:
+        return [analyse(a) for a in analyses]
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(analyse, analyses))
 
 
 def markdown(rows: list[dict[str, Any]]) -> str:
@@ -143,8 +153,10 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--write", type=Path, default=None,
                         help="write the markdown page here (docs/fokstua.md)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="processes for the four runs (default: one per core, at most 4)")
     args = parser.parse_args(argv)
-    rows = run_analyses()
+    rows = run_analyses(args.workers)
     table = markdown(rows)
     print(table)
     if args.write is not None:
