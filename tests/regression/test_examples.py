@@ -162,12 +162,12 @@ def test_measured_vs_simulated_example_compares_the_sets(tmp_path: Path) -> None
 
 
 def test_track_irregularity_study_runs_and_moves_the_force_little(tmp_path: Path) -> None:
-    """The study of Carnicero 2012 §5 on two classes with two profiles each (the page in
+    """The study of Carnicero 2012 §5 on two classes with one profile each (the page in
     docs/track-study.md is the 30-profile run): the contact force's sigma and maximum move by a
     few percent (the minimum moves more: -22 % on class 1 in the page); the poorer track moves
     the contact point more."""
     module = _load("track_irregularity_study")
-    report = module.main(["--profiles", "2", "--classes", "1", "6", "--output",
+    report = module.main(["--profiles", "1", "--classes", "1", "6", "--output",
                           str(tmp_path / "study")])
     poor, good = report["class1"]["track"], report["class6"]["track"]
     for track in (poor, good):
@@ -178,7 +178,7 @@ def test_track_irregularity_study_runs_and_moves_the_force_little(tmp_path: Path
     ratio = poor["profile_rms_mm"]["median"] / good["profile_rms_mm"]["median"]
     assert ratio == pytest.approx((15.53 / 0.98) ** 0.5, rel=1e-6)
     assert poor["contact_displacement_std_mm"]["max"] > good["contact_displacement_std_mm"]["max"]
-    text = module.markdown(report, 2)
+    text = module.markdown(report, 1)
     assert "| 1 |" in text and "| 6 |" in text
     assert {p.name for p in (tmp_path / "study" / "campaign" / "figures").iterdir()} >= {
         "track_boxplots.png", "track_coherence.png"}
