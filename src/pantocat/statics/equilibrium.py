@@ -287,7 +287,10 @@ class StaticSolver:
         loads = np.column_stack([contact_load_vector(system, float(x), int(w))
                                  for x, w in zip(positions, wires, strict=True)])
         contact_columns = cho_solve(self._factor, loads)
-        compliance = loads.T @ contact_columns  # (P, P) wire displacement per unit force
+        # products over the DOFs by einsum, not BLAS: OpenBLAS threads these (n, P) by (n, P)
+        # products over its cores, and their start-up cost 6-7 ms a product where the cores are
+        # busy, against 0.1 ms in one thread (line-profiled on EN 50318; the run is one thread)
+        compliance = np.einsum("ip,iq->pq", loads, contact_columns)  # (P, P) [m/N]
         # couplings of every dropper with the contact points and with each other (all small)
         g_point = (_take_rows(contact_columns, drop.messenger_dof)
                    - _take_rows(contact_columns, drop.contact_dof))
@@ -318,7 +321,7 @@ class StaticSolver:
                     a[row, f_rows] = k_c * compliance[c]
                     a[row, row] += 1.0
                     a[row, :n_p] = -k_c * contact.weights[c]
-                    a[row, d_rows] = k_c * (loads[:, c] @ columns)
+                    a[row, d_rows] = k_c * np.einsum("i,id->d", loads[:, c], columns)
                     b[row] = k_c * gap0[c]
                 for c in np.flatnonzero(~touching):
                     a[n_p + c, n_p + c] = 1.0
@@ -336,13 +339,14 @@ class StaticSolver:
             up = solution[:n_p]
             f = solution[f_rows]
             c_slack = solution[d_rows]
-            u = contact_columns @ f + columns @ c_slack
+            u = (np.einsum("ip,p->i", contact_columns, f)
+                 + np.einsum("id,d->i", columns, c_slack))
             tension = drop.preload + drop.stiffness * (take(u, drop.messenger_dof)
                                                        - take(u, drop.contact_dof))
             new_slack = (tension < 0.0) & slack_modelled
             new_touching = touching
             if contact is not None:
-                gap = gap0 + contact.weights @ up - loads.T @ u
+                gap = gap0 + contact.weights @ up - np.einsum("ip,i->p", loads, u)
                 new_touching = np.where(touching, f > 0.0, gap > 0.0)
             if np.array_equal(new_slack, slack) and np.array_equal(new_touching, touching):
                 break
