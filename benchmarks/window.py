@@ -51,6 +51,10 @@ _LONG_OVERLAP: dict[str, object] = {  # EN 50318's span 40 times, the overlap in
     "catenary.overlap.first_support": 20, "run.start_position": 240.0,
     "run.end_position": 2100.0, "statistics.section": [1140.0, 1440.0]}
 _LONG_PLAIN = {k: v for k, v in _LONG_OVERLAP.items() if not k.startswith("catenary.overlap")}
+_VERY_LONG = {  # EN 50318's span 80 times (one 4.8 km tension section), statistics near the end
+    "catenary.spans": [{"length": 60.0, "repeat": 80, "dropper_positions": [
+        5.0, 10.5, 17.0, 23.5, 30.0, 36.5, 43.0, 49.5, 55.0]}], "run.start_position": 240.0,
+    "run.end_position": 4500.0, "statistics.section": [4140.0, 4440.0]}
 CASES = (
     ("en50318-2002", {"run.speed_kmh": 250.0}, "EN 50318, 250 km/h"),
     ("en50318-2002", {"run.speed_kmh": 300.0}, "EN 50318, 300 km/h"),
@@ -70,6 +74,8 @@ CASES = (
      "40 spans, overlap 1200-1380 m, 300 km/h"),
     ("en50318-2002", {**_LONG_PLAIN, "run.speed_kmh": 250.0}, "40 spans, no overlap, 250 km/h"),
     ("en50318-2002", {**_LONG_PLAIN, "run.speed_kmh": 300.0}, "40 spans, no overlap, 300 km/h"),
+    *(("en50318-2002", {**_VERY_LONG, "run.speed_kmh": v}, f"80 spans, no overlap, {v:g} km/h")
+      for v in (200.0, 250.0, 300.0)),
 )
 
 
