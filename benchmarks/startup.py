@@ -389,7 +389,9 @@ user's first run, or CI right after installing) and cached. Every Numba `Dispatc
 *after* this tree; each measurement alternates between the two. The cold runs here take about
 50 s of CPU where the Issue 3 table's (f) row read 34.8 s of wall: other jobs shared the two
 cores (CPU time grows too when a core's sibling is busy), so only the columns side by side
-compare.
+compare. The run tables were measured before the SIMD lanes of the next section were merged:
+they add `_four_chains_lanes`, one more sweep every cold run compiles; the last A/B tables are
+against main with them.
 
 Why the first run compiles so long. Compilation is nearly all of it (the `jit` row), and
 within it the time loop: `run_steps` itself (its inlined stages typed and optimised as one
