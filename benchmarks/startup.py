@@ -234,8 +234,18 @@ def report(compare: str | None, rounds: int, cold_rounds: int, runs_too: bool = 
     def add(key: tuple[str, str], value: float) -> None:
         samples[key].append(value)
 
+    def command_run(src: str) -> float:
+        # the real command, Numba's default cache beside the sources (filled by the warm-up)
+        with tempfile.TemporaryDirectory() as out:
+            env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+            return _process(src, ["-m", "pantocat", "run", CASES[0], "-o", f"{out}/run", "-q"],
+                            env)[0]
+
+    for _, src in trees:
+        command_run(src)  # warm-up: compiles what the default cache lacks
     for r in range(rounds):
         for label, src in trees if r % 2 == 0 else trees[::-1]:  # interleaved, alternating
+            add((label, "python -m pantocat run small_case.toml -q (cached)"), command_run(src))
             add((label, "python -c pass"), _process(src, ["-c", "pass"])[0])
             add((label, "python -c 'import pantocat'"),
                 _process(src, ["-c", "import pantocat"])[0])

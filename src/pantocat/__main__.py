@@ -1,8 +1,6 @@
 """``python -m pantocat``: the command-line interface (:mod:`pantocat.cli`)."""
 
-import sys
-
-from pantocat.cli import main
+from pantocat.cli import entry_point
 
 if __name__ == "__main__":
-    sys.exit(main())
+    entry_point()

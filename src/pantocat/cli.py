@@ -7,6 +7,7 @@ result file).
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import re
@@ -72,6 +73,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
+
+
+def entry_point() -> None:
+    """The ``pantocat`` command (and ``python -m pantocat``): :func:`main` on ``sys.argv``, then
+    exit with its code.
+
+    Before exiting, the objects of the imported modules are frozen out of the garbage collector
+    (:func:`gc.freeze`): the interpreter's final collection would otherwise walk every object
+    NumPy, SciPy, xarray, matplotlib and Numba created, about 0.4 s of a cached ``pantocat run``
+    (``benchmarks/startup.py``; docs/performance.md). Only when the command has returned: the
+    outputs are written and closed by then, and ``atexit`` handlers still run. Not in
+    :func:`main`, which the tests call in-process many times.
+    """
+    code = main()
+    gc.freeze()
+    sys.exit(code)
 
 
 @contextmanager

@@ -1,4 +1,5 @@
-"""Start-up cost (issue 18): what the light paths import, and the kernels' disk cache.
+"""Start-up cost (issue 18): what the light paths import, the kernels' disk cache, and the
+command's exit.
 
 ``pantocat --help`` and the light commands import ``pantocat.cli`` only; a simulation imports
 the kernels, the case loader and the pipeline, but not the modules only other paths use (a
@@ -13,6 +14,10 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
+
+from pantocat import cli
 
 KERNELS = Path(__file__).parents[2] / "src" / "pantocat" / "dynamics" / "_kernels.py"
 
@@ -75,3 +80,15 @@ def test_the_cache_check_sees_an_uncached_kernel() -> None:
     tree = ast.parse("@njit(cache=True)\ndef a(): pass\n@njit\ndef b(): pass\n"
                      "@njit(fastmath=True)\ndef c(): pass\n@njit(cache=False)\ndef d(): pass\n")
     assert _njit_kernels(tree) == {"a": True, "b": False, "c": False, "d": False}
+
+
+def test_entry_point_exits_with_mains_code_after_freezing_the_collector(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # gc.freeze is replaced: frozen for real, this test process's objects would never be collected
+    frozen: list[bool] = []
+    monkeypatch.setattr(cli.gc, "freeze", lambda: frozen.append(True))
+    monkeypatch.setattr(sys, "argv", ["pantocat"])  # no command: help, exit code 2
+    with pytest.raises(SystemExit) as exit_info:
+        cli.entry_point()
+    assert exit_info.value.code == 2
+    assert frozen == [True]
