@@ -363,17 +363,32 @@ def loop_ab(before_src: str, rounds: int, steps: int) -> str:
     import importlib.util
 
     sys.path.insert(0, str(Path(__file__).parent))
+    spec = importlib.util.spec_from_file_location(
+        "_kernels_before", Path(before_src) / "pantocat" / "dynamics" / "_kernels.py")
+    assert spec is not None and spec.loader is not None
+    before = importlib.util.module_from_spec(spec)
+    # its kernels cached apart: loaded under another module name, they would leave entries in
+    # that tree's own cache that its package cannot load
+    import numba
+
+    kept = numba.config.CACHE_DIR
+    with tempfile.TemporaryDirectory() as cache:
+        numba.config.CACHE_DIR = cache
+        try:
+            spec.loader.exec_module(before)
+        finally:
+            numba.config.CACHE_DIR = kept
+        tables = _loop_tables(before, rounds, steps)
+    return tables
+
+
+def _loop_tables(before: Any, rounds: int, steps: int) -> str:
     import kernel_ab
 
     from pantocat.dynamics import _kernels as kernels
     from pantocat.dynamics.simulate import prepare
     from pantocat.io.case_file import load_case
 
-    spec = importlib.util.spec_from_file_location(
-        "_kernels_before", Path(before_src) / "pantocat" / "dynamics" / "_kernels.py")
-    assert spec is not None and spec.loader is not None
-    before = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(before)
     tables = []
     for name in ("en50318-2002", "en50318-two-pantographs"):
         prepared = prepare(load_case(name))
@@ -391,7 +406,8 @@ INTRO = """\
 `python benchmarks/startup.py --report --compare BEFORE/src` (the run tables, `--rounds 4
 --cold-rounds 2`; the import tables, `--imports-only --rounds 6`) and `--ab BEFORE/src`, written
 here with `--write docs/performance.md --tables FILE`: fresh processes of `pantocat run`
-(`pantocat.workflows.run_case` in a probe that times each phase, wall and CPU) for
+(`pantocat.workflows.run_case` in a probe that times each phase, wall and CPU; the process
+table also times the real command, cached) for
 `tests/data/small_case.toml` and `en50318-2002`, cold (an empty `NUMBA_CACHE_DIR`: a new
 user's first run, or CI right after installing) and cached. Every Numba `Dispatcher.compile`
 (a compilation or a cache load) is timed and taken out of the phase it happened in (`jit`).
@@ -439,8 +455,15 @@ compiled in a cached run (the tables list which functions were: none), and
 `tests/unit/test_startup.py` keeps every kernel of `_kernels.py` on `cache=True`.
 
 Where a cached run's time goes: the imports (`import` row; by package in the import table),
-the figure (`figure`: matplotlib's PNG) and the result file (`writing`: `result.nc` through
-h5netcdf, most of it h5netcdf's per-variable bookkeeping). What `simulate()` imports had grown by
+the figure (`figure`: matplotlib's PNG), the result file (`writing`: `result.nc` through
+h5netcdf, most of it h5netcdf's per-variable bookkeeping) and the interpreter's exit (in the
+`interpreter` row, with its start): its final garbage collection walks every object the
+imported modules made. The `pantocat` command now exits through `cli.entry_point`, which
+freezes those objects out of the collector (`gc.freeze`) once the command has returned, its
+outputs written and closed (`atexit` handlers still run; `main()`, which the tests call
+in-process, is unchanged): the `python -m pantocat run` row of the process table.
+
+What `simulate()` imports had grown by
 `scipy.interpolate` (with the `scipy.optimize`, `spatial`, `special` and `fft` it pulls in):
 every case load imports `pantocat.mechanism.statics`, whose cam spline only a pantograph
 linkage uses. It is imported where the spline is built now (the `simulate` columns and the
