@@ -30,6 +30,8 @@ Three modes:
   the one in ``SRC`` (loaded beside it), in one process, interleaved: time per step (wall and
   thread CPU) and whether the contact forces are bit-identical (``benchmarks/kernel_ab.py``'s
   ``compare`` and ``agreement``), on the EN 50318 case with one and two pantographs.
+- ``python benchmarks/startup.py --exit-ab``: a cached ``pantocat run`` exiting with and
+  without ``gc.freeze()`` (:func:`pantocat.cli.entry_point`), fresh processes, interleaved.
 
 Wall times on a shared machine are upper bounds; CPU time (``time.process_time``) is what to
 compare. Run it under ``nice -n 10`` where other jobs share the machine.
@@ -402,12 +404,32 @@ def _loop_tables(before: Any, rounds: int, steps: int) -> str:
     return "\n\n".join(tables)
 
 
+def exit_ab(rounds: int) -> str:
+    """A cached ``pantocat run`` of the small case exiting with and without ``gc.freeze()``
+    (what :func:`pantocat.cli.entry_point` adds to :func:`pantocat.cli.main`), fresh
+    processes, interleaved; process wall [s], best and median."""
+    times: dict[str, list[float]] = {"main() then sys.exit": [], "entry_point() (gc.freeze)": []}
+    with tempfile.TemporaryDirectory() as out:
+        call = (f"main(['run', {CASES[0]!r}, '-o', {out + '/run'!r}, '--overwrite', '-q'])")
+        codes = {"main() then sys.exit": f"import sys; from pantocat.cli import main; "
+                 f"sys.exit({call})",
+                 "entry_point() (gc.freeze)": f"import gc, sys; from pantocat.cli import main; "
+                 f"code = {call}; gc.freeze(); sys.exit(code)"}
+        _process(None, ["-c", codes["main() then sys.exit"]])  # warm-up: the cache
+        for r in range(rounds):
+            for name in list(codes) if r % 2 == 0 else list(codes)[::-1]:
+                times[name].append(_process(None, ["-c", codes[name]])[0])
+    return "\n".join(["| cached `pantocat run small_case.toml`, exit | best [s] | median [s] |",
+                      "| --- | --- | --- |"] + [
+        f"| {name} | {min(v):.2f} | {statistics.median(v):.2f} |" for name, v in times.items()])
+
+
 INTRO = """\
 `python benchmarks/startup.py --report --compare BEFORE/src` (the run tables, `--rounds 4
 --cold-rounds 2`; the import tables, `--imports-only --rounds 6`) and `--ab BEFORE/src`, written
 here with `--write docs/performance.md --tables FILE`: fresh processes of `pantocat run`
 (`pantocat.workflows.run_case` in a probe that times each phase, wall and CPU; the process
-table also times the real command, cached) for
+table also times the real command, cached, and `--exit-ab` its exit) for
 `tests/data/small_case.toml` and `en50318-2002`, cold (an empty `NUMBA_CACHE_DIR`: a new
 user's first run, or CI right after installing) and cached. Every Numba `Dispatcher.compile`
 (a compilation or a cache load) is timed and taken out of the phase it happened in (`jit`).
@@ -461,7 +483,9 @@ h5netcdf, most of it h5netcdf's per-variable bookkeeping) and the interpreter's 
 imported modules made. The `pantocat` command now exits through `cli.entry_point`, which
 freezes those objects out of the collector (`gc.freeze`) once the command has returned, its
 outputs written and closed (`atexit` handlers still run; `main()`, which the tests call
-in-process, is unchanged): the `python -m pantocat run` row of the process table.
+in-process, is unchanged): the exit table (`--exit-ab --rounds 10`, this tree alone; the
+`python -m pantocat run` row of the process table compares with *before*, which lacks main's
+later changes too).
 
 What `simulate()` imports had grown by
 `scipy.interpolate` (with the `scipy.optimize`, `spatial`, `special` and `fft` it pulls in):
@@ -511,6 +535,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--ab", default=None,
                         help="time loop A/B against the _kernels.py of this src/ (one process)")
     parser.add_argument("--steps", type=int, default=1000, help="with --ab: steps per run")
+    parser.add_argument("--exit-ab", action="store_true",
+                        help="a cached run exiting with and without gc.freeze()")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--imports-only", action="store_true",
                         help="with --report: only the process and import tables")
@@ -524,6 +550,9 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.run is not None:
         print(json.dumps(run_phases(args.run, args.functions)))
+        return
+    if args.exit_ab:
+        print(exit_ab(args.rounds))
         return
     if args.ab is not None:
         print(loop_ab(args.ab, args.rounds, args.steps))
