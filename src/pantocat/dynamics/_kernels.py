@@ -1096,8 +1096,8 @@ def dropper_columns(op: LinearOperator, mw_dof: NDArray[np.int64], cw_dof: NDArr
     values = np.empty(ptr[n_d])
     for d in range(n_d):
         # element by element, not values[a:b] = chunk: an array assigned to a slice compiles
-        # Numba's shape-mismatch error message (string formatting), about 10 % of the first
-        # run's compilation (benchmarks/startup.py)
+        # Numba's shape-mismatch error message (string formatting): some twenty functions, a few
+        # per cent of the first run's compilation (benchmarks/startup.py)
         chunk = chunks[d]
         start = ptr[d]
         for i in range(chunk.size):
