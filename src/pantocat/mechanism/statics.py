@@ -54,8 +54,8 @@ class SpringState:
 
 def _cam(linkage: SingleArmLinkage) -> scipy.interpolate.CubicSpline:
     # imported here, not at the top: loading a case imports this module (pantocat.io.case_file),
-    # and scipy.interpolate (with the scipy.optimize, spatial and special it pulls in) costs a
-    # run that has no linkage a quarter of a second; only a linkage's cam needs it
+    # and scipy.interpolate (with the scipy.optimize, spatial and special it pulls in) cost a
+    # run that has no linkage about 0.3 s (benchmarks/startup.py); only a linkage's cam needs it
     import scipy.interpolate
 
     return scipy.interpolate.CubicSpline(np.radians(linkage.cam_angles), np.asarray(linkage.cam_radii),
