@@ -11,7 +11,7 @@ contact wire is contact wire 1 of the merged system.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -85,7 +85,8 @@ def _band_triplets(lower: NDArray[np.float64]
     return j + k, j, lower[k, j]
 
 
-class SectionPart(NamedTuple):
+@dataclass(frozen=True)
+class SectionPart:
     """One tension section's part of a merged overlap system: its own mesh, static
     configuration and system, and the merged mesh's node where its first node lies."""
 
