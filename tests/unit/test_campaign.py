@@ -461,6 +461,7 @@ def worn(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+@pytest.mark.slow  # 6 s with its wear-campaign fixture
 def test_a_wear_campaign_is_the_wear_iteration(worn: Path, tmp_path: Path) -> None:
     """Sample i of the first design point is the wire after i/(n-1) of the passages, worn by
     the runs before it: the same statistics as wear_iterations; sample 0 is the new wire."""
@@ -492,6 +493,7 @@ def test_a_wear_campaign_is_the_wear_iteration(worn: Path, tmp_path: Path) -> No
     assert rows[("v280", 0)]["std_N"] == rows[("v280", NOMINAL)]["std_N"]
 
 
+@pytest.mark.slow  # shares the wear-campaign fixture
 def test_a_wear_campaign_resumes_its_chain(worn: Path, tmp_path: Path) -> None:
     import shutil
 
@@ -593,6 +595,7 @@ TRACK = CAMPAIGN.replace('kind = "installation"\nlevel = 2', 'kind = "track_irre
     "samples = 4", "samples = 2")
 
 
+@pytest.mark.slow  # 6 s (the fast tier keeps test_a_track_campaign_stores_decimated_records)
 def test_a_track_irregularity_campaign_drives_the_pantograph_base(tmp_path: Path) -> None:
     """Seed 003: each sample's track profile under the vehicle moves the pantograph base; the
     classes share each sample's random phases, so at one speed their profiles differ by

@@ -129,6 +129,7 @@ def test_corrugation_command(files: dict[str, Path], tmp_path: Path,
     assert code == 0 and len(seed["bands_m"]) == 8
 
 
+@pytest.mark.slow  # 3 s (the fast tier keeps test_corrugation_command)
 def test_corrugation_command_removes_the_wheel_content(files: dict[str, Path], tmp_path: Path,
                                                       capsys: pytest.CaptureFixture[str]) -> None:
     # default auto: wheel-flats on the same run (12 s: shorter than one 13 s window, so its
@@ -277,6 +278,7 @@ def test_existing_output_is_refused_before_the_work(files: dict[str, Path], tmp_
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
 
 
+@pytest.mark.slow  # 4 s: every command twice
 def test_small_chunks_give_the_same_kpis(files: dict[str, Path], tmp_path: Path) -> None:
     """The commands stream their files: chunks of 3 s (shocks), 20 s (strip modes) or 4 s
     (wheel) give the results of one chunk (the same KP to 1 µm, peaks to 0.1 m/s²) and the

@@ -105,6 +105,7 @@ def test_bad_overlaps_name_the_field(changes: dict[str, Any], field: str) -> Non
     assert any(e.field == field for e in info.value.errors), info.value
 
 
+@pytest.mark.slow  # 3 s: the catalog overlap case's whole run
 def test_the_catalog_overlap_case_transfers_the_pantograph() -> None:
     from pantocat import load_case
     from pantocat.model.case import replace
