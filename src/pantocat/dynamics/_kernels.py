@@ -728,6 +728,24 @@ def _four_chains(fwd: NDArray[np.float64], bwd: NDArray[np.float64], inv: NDArra
         w5, w4, w3, w2, w1 = w4, w3, w2, w1, x
 
 
+@njit(cache=True, inline="always")
+def _unit_row_forward(f, b, r, terms):
+    """Row r of the forward sweep U y = b on the one-array factor (``terms`` earlier rows)."""
+    s = b[r]
+    for k in range(terms, 0, -1):
+        s -= f[r - k, k] * b[r - k]
+    b[r] = s
+
+
+@njit(cache=True, inline="always")
+def _unit_row_backward(f, b, r, terms):
+    """Row r of the backward sweep Uᵀ x = D⁻¹ y on the one-array factor (``terms`` later rows)."""
+    s = b[r] * f[r, 0]
+    for k in range(terms, 0, -1):
+        s -= f[r, k] * b[r + k]
+    b[r] = s
+
+
 @njit(cache=True, fastmath={"contract"})
 def _four_chains_unit(f: NDArray[np.float64], starts: NDArray[np.int64],
                       lengths: NDArray[np.int64], b: NDArray[np.float64]) -> None:
@@ -740,11 +758,7 @@ def _four_chains_unit(f: NDArray[np.float64], starts: NDArray[np.int64],
     s0, s1, s2, s3 = starts[0], starts[1], starts[2], starts[3]
     for j in range(4):
         for t in range(1, 5):
-            r = starts[j] + t
-            s = b[r]
-            for k in range(t, 0, -1):
-                s -= f[r - k, k] * b[r - k]
-            b[r] = s
+            _unit_row_forward(f, b, starts[j] + t, t)
     p1, p2, p3, p4, p5 = b[s0 + 4], b[s0 + 3], b[s0 + 2], b[s0 + 1], b[s0]
     q1, q2, q3, q4, q5 = b[s1 + 4], b[s1 + 3], b[s1 + 2], b[s1 + 1], b[s1]
     r1, r2, r3, r4, r5 = b[s2 + 4], b[s2 + 3], b[s2 + 2], b[s2 + 1], b[s2]
@@ -772,20 +786,12 @@ def _four_chains_unit(f: NDArray[np.float64], starts: NDArray[np.int64],
         w5, w4, w3, w2, w1 = w4, w3, w2, w1, x
     for j in range(4):
         for t in range(m, lengths[j]):
-            r = starts[j] + t
-            s = b[r]
-            for k in range(5, 0, -1):
-                s -= f[r - k, k] * b[r - k]
-            b[r] = s
+            _unit_row_forward(f, b, starts[j] + t, 5)
     # backward: t counts rows from the part's end
     for j in range(4):
         last = starts[j] + lengths[j] - 1
         for t in range(5 + lengths[j] - m):
-            r = last - t
-            s = b[r] * f[r, 0]
-            for k in range(min(5, t), 0, -1):
-                s -= f[r, k] * b[r + k]
-            b[r] = s
+            _unit_row_backward(f, b, last - t, min(5, t))
     e0, e1, e2, e3 = s0 + m - 6, s1 + m - 6, s2 + m - 6, s3 + m - 6
     p1, p2, p3, p4, p5 = b[e0 + 1], b[e0 + 2], b[e0 + 3], b[e0 + 4], b[e0 + 5]
     q1, q2, q3, q4, q5 = b[e1 + 1], b[e1 + 2], b[e1 + 3], b[e1 + 4], b[e1 + 5]
@@ -836,11 +842,7 @@ def _four_chains_lanes(f: NDArray[np.float64], f4: NDArray[np.float64], b4: NDAr
     rw = uint64(24)  # f4 row stride (kd + 1 = 6 entries of four lanes)
     for j in range(4):  # forward: the first rows (fewer than five earlier terms), scalar
         for t in range(1, 5):
-            r = starts[j] + t
-            s = b[r]
-            for k in range(t, 0, -1):
-                s -= f[r - k, k] * b[r - k]
-            b[r] = s
+            _unit_row_forward(f, b, starts[j] + t, t)
     p5 = gather4(b, s0, s1, s2, s3)
     p4 = gather4(b, s0 + 1, s1 + 1, s2 + 1, s3 + 1)
     p3 = gather4(b, s0 + 2, s1 + 2, s2 + 2, s3 + 2)
@@ -865,20 +867,12 @@ def _four_chains_lanes(f: NDArray[np.float64], f4: NDArray[np.float64], b4: NDAr
             b[starts[c] + t] = b4[t, c]
     for j in range(4):
         for t in range(m, lengths[j]):
-            r = starts[j] + t
-            s = b[r]
-            for k in range(5, 0, -1):
-                s -= f[r - k, k] * b[r - k]
-            b[r] = s
+            _unit_row_forward(f, b, starts[j] + t, 5)
     # backward: the longer parts' extra rows and the last five of the common length, scalar
     for j in range(4):
         last = starts[j] + lengths[j] - 1
         for t in range(5 + lengths[j] - m):
-            r = last - t
-            s = b[r] * f[r, 0]
-            for k in range(min(5, t), 0, -1):
-                s -= f[r, k] * b[r + k]
-            b[r] = s
+            _unit_row_backward(f, b, last - t, min(5, t))
     e = uint64(m - 6)
     p1 = gather4(b, s0 + e + 1, s1 + e + 1, s2 + e + 1, s3 + e + 1)
     p2 = gather4(b, s0 + e + 2, s1 + e + 2, s2 + e + 2, s3 + e + 2)
